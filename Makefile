@@ -1,0 +1,38 @@
+# Entry points documented in README.md.
+PY ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: install demo test test-fast bench reproduce lint clean
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/lmifb-verify examples/quanser_suspension_position.json --out lmifb-out/quanser_suspension_position; \
+	  echo "exit code $$? -- report: lmifb-out/quanser_suspension_position/report.html"
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+bench: $(STAMP)
+	$(BIN)/python -m pytest benchmarks -q --benchmark-only
+	$(BIN)/python benchmarks/make_report.py
+
+reproduce: $(STAMP)
+	$(BIN)/python -m lmifb.reproduce --out docs/figures
+
+lint: $(STAMP)
+	$(BIN)/ruff check lmifb proofs_check reports tests
+
+clean:
+	rm -rf lmifb-out build *.egg-info

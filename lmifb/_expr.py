@@ -1,0 +1,145 @@
+"""Safe arithmetic expressions for design.json matrix entries and nonlinear plant models.
+
+Equation numbers refer to the paper in ``../shared/paper/``. Expressions are parsed with :mod:`ast` and
+only this grammar is accepted: numbers, names (parameters, or ``x1..xn``/``u1..um``/``w1..wp`` in
+simulation models), ``+ - * / **``, unary ``+``/``-``, parentheses, calls of ``sqrt sin cos exp`` with one
+argument, and the constant ``pi``. There is no ``eval``: the tree is compiled into nested Python closures.
+Limits guard against hostile input: expression length, tree depth and exponent size.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+MAX_LENGTH = 2000
+MAX_DEPTH = 50
+MAX_EXPONENT = 64.0
+MAX_MAGNITUDE = 1e300
+
+_FUNCTIONS: dict[str, Callable[[Any], Any]] = {
+    "sqrt": np.sqrt, "sin": np.sin, "cos": np.cos, "exp": np.exp,
+}
+_CONSTANTS = {"pi": math.pi}
+_BINARY = {
+    ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b,
+}
+
+
+class ExpressionError(ValueError):
+    """An expression is outside the grammar or cannot be evaluated; the message says why."""
+
+
+def _depth(node: ast.AST) -> int:
+    stack = [(node, 1)]
+    deepest = 0
+    while stack:
+        cur, d = stack.pop()
+        deepest = max(deepest, d)
+        if d > MAX_DEPTH:
+            return d
+        stack.extend((child, d + 1) for child in ast.iter_child_nodes(cur))
+    return deepest
+
+
+def _power(a: Any, b: Any) -> Any:
+    if np.any(np.abs(b) > MAX_EXPONENT):
+        raise ExpressionError(f"exponent {b} is too large (|exponent| <= {MAX_EXPONENT:g})")
+    return a ** b
+
+
+def _compile(node: ast.AST, names: frozenset[str]) -> Callable[[Mapping[str, Any]], Any]:
+    if isinstance(node, ast.Expression):
+        return _compile(node.body, names)
+    if isinstance(node, ast.Constant):
+        if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
+            raise ExpressionError(f"only numbers are allowed, not {node.value!r}")
+        value = float(node.value)
+        if not math.isfinite(value):
+            raise ExpressionError("number is not finite")
+        return lambda env: value
+    if isinstance(node, ast.Name):
+        ident = node.id
+        if ident in _CONSTANTS:
+            const = _CONSTANTS[ident]
+            return lambda env: const
+        if ident not in names:
+            raise ExpressionError(f"unknown name '{ident}'")
+        return lambda env: env[ident]
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        inner = _compile(node.operand, names)
+        if isinstance(node.op, ast.USub):
+            return lambda env: -inner(env)
+        return inner
+    if isinstance(node, ast.BinOp) and (type(node.op) in _BINARY or isinstance(node.op, ast.Pow)):
+        left, right = _compile(node.left, names), _compile(node.right, names)
+        if isinstance(node.op, ast.Pow):
+            return lambda env: _power(left(env), right(env))
+        op = _BINARY[type(node.op)]
+        return lambda env: op(left(env), right(env))
+    if isinstance(node, ast.Call):
+        if not isinstance(node.func, ast.Name) or node.func.id not in _FUNCTIONS:
+            shown = node.func.id if isinstance(node.func, ast.Name) else "that expression"
+            raise ExpressionError(f"calling {shown!r} is not allowed (allowed: sqrt, sin, cos, exp)")
+        if len(node.args) != 1 or node.keywords:
+            raise ExpressionError(f"{node.func.id}() takes exactly one argument")
+        fn, arg = _FUNCTIONS[node.func.id], _compile(node.args[0], names)
+        return lambda env: fn(arg(env))
+    if isinstance(node, ast.Attribute):
+        raise ExpressionError("attribute access is not allowed")
+    raise ExpressionError(f"'{type(node).__name__}' is not allowed in an expression")
+
+
+class Expression:
+    """A parsed, validated expression; call :meth:`evaluate` with a mapping of names to values."""
+
+    __slots__ = ("source", "_fn", "names_used")
+
+    def __init__(self, source: str, names: frozenset[str] | set[str]) -> None:
+        if not isinstance(source, str):
+            raise ExpressionError("expression must be a string")
+        if len(source) > MAX_LENGTH:
+            raise ExpressionError(f"expression is longer than {MAX_LENGTH} characters")
+        if source.count("(") > MAX_DEPTH:
+            raise ExpressionError(f"expression is nested deeper than {MAX_DEPTH} levels")
+        try:
+            tree = ast.parse(source.strip(), mode="eval")
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            raise ExpressionError(f"cannot parse {source[:60]!r}") from None
+        if _depth(tree) > MAX_DEPTH:
+            raise ExpressionError(f"expression is nested deeper than {MAX_DEPTH} levels")
+        self.source = source
+        self._fn = _compile(tree, frozenset(names))
+        self.names_used = frozenset(
+            n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in _CONSTANTS)
+
+    def evaluate(self, env: Mapping[str, Any]) -> Any:
+        """Value for ``env`` (floats or numpy arrays, broadcast); raises ExpressionError if not finite."""
+        try:
+            with np.errstate(all="raise"):
+                value = self._fn(env)
+        except (FloatingPointError, ZeroDivisionError, OverflowError):
+            raise ExpressionError(f"{self.source!r} cannot be evaluated (division by zero or overflow)") from None
+        arr = np.asarray(value, dtype=float)
+        if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > MAX_MAGNITUDE):
+            raise ExpressionError(f"{self.source!r} does not evaluate to a finite number")
+        return value
+
+
+def parse_entry(value: Any, names: frozenset[str] | set[str]) -> Expression | float:
+    """A matrix entry: a finite number stays a float; a string is parsed as an :class:`Expression`."""
+    if isinstance(value, bool):
+        raise ExpressionError("true/false is not a number")
+    if isinstance(value, (int, float)):
+        x = float(value)
+        if not math.isfinite(x):
+            raise ExpressionError("number is not finite")
+        return x
+    if isinstance(value, str):
+        return Expression(value, names)
+    raise ExpressionError(f"expected a number or an expression string, got {type(value).__name__}")

@@ -1,0 +1,145 @@
+"""Plain-data view of a ``results.json`` document (schema ``lmifb/result/v1``, see docs/results-format.md).
+
+The checker reads only this: numbers and strings, turned into numpy arrays here. It never sees a
+``lmifb`` object. Equation numbers refer to the paper in ``../shared/paper/``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+SCHEMA = "lmifb/result/v1"
+
+
+class ResultFormatError(ValueError):
+    """The results document does not follow ``lmifb/result/v1``; the message names the field."""
+
+
+def _matrix(value: Any, rows: int, cols: int, where: str) -> np.ndarray:
+    if value is None:
+        raise ResultFormatError(f"{where}: missing matrix ({rows}x{cols})")
+    if rows == 0 or cols == 0:
+        return np.zeros((rows, cols))
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ResultFormatError(f"{where}: not a numeric matrix ({exc})") from None
+    if arr.shape != (rows, cols):
+        raise ResultFormatError(f"{where}: expected shape {rows}x{cols}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ResultFormatError(f"{where}: non-finite entries")
+    return arr
+
+
+@dataclass(frozen=True)
+class Vertex:
+    A: np.ndarray
+    B: np.ndarray
+    H: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    G: np.ndarray
+
+
+@dataclass(frozen=True)
+class Region:
+    alpha: float | None
+    radius: float | None
+    theta_deg: float | None
+
+
+@dataclass(frozen=True)
+class ResultData:
+    name: str
+    feedback: str          # "position" | "velocity" | "state"
+    objective: str
+    mode: str              # "synthesis" | "audit"
+    region: Region
+    n: int
+    q: int
+    m: int
+    p: int
+    ny: int
+    vertices: tuple[Vertex, ...]
+    S: np.ndarray
+    E: np.ndarray
+    parametric: dict[str, Any] | None
+    K: np.ndarray
+    X: np.ndarray | None
+    M: np.ndarray | None
+    mu: float | None
+    gamma: float | None
+    controller: dict[str, Any]
+    raw: dict[str, Any]
+
+    @property
+    def n_aug(self) -> int:
+        return self.n if self.feedback == "state" else self.n + self.m
+
+
+def _opt_float(value: Any, where: str) -> float | None:
+    if value is None:
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ResultFormatError(f"{where}: not a number") from None
+    if not math.isfinite(x):
+        raise ResultFormatError(f"{where}: not finite")
+    return x
+
+
+def parse_result(doc: dict[str, Any]) -> ResultData:
+    """Validate the parts of ``doc`` the checker needs and convert them to arrays."""
+    if not isinstance(doc, dict):
+        raise ResultFormatError("$: results document must be a JSON object")
+    if doc.get("schema") != SCHEMA:
+        raise ResultFormatError(f"$.schema: expected '{SCHEMA}', got {doc.get('schema')!r}")
+    try:
+        design, plant, gain = doc["design"], doc["plant"], doc["gain"]
+    except KeyError as exc:
+        raise ResultFormatError(f"$.{exc.args[0]}: missing") from None
+    feedback = design.get("feedback")
+    if feedback not in ("position", "velocity", "state"):
+        raise ResultFormatError(f"$.design.feedback: unknown value {feedback!r}")
+    try:
+        n, q, m, p, ny = (int(plant[k]) for k in ("n", "q", "m", "p", "ny"))
+    except (KeyError, TypeError, ValueError):
+        raise ResultFormatError("$.plant: n, q, m, p, ny must be integers") from None
+    if n != 2 * q or q < 1 or m < 1 or p < 0 or ny < 0:
+        raise ResultFormatError(f"$.plant: inconsistent dimensions n={n}, q={q}, m={m}, p={p}, ny={ny}")
+    raw_vertices = plant.get("vertices") or []
+    if not raw_vertices:
+        raise ResultFormatError("$.plant.vertices: empty")
+    vertices = []
+    for i, v in enumerate(raw_vertices):
+        w = f"$.plant.vertices[{i}]"
+        vertices.append(Vertex(
+            A=_matrix(v.get("A"), n, n, w + ".A"), B=_matrix(v.get("B"), n, m, w + ".B"),
+            H=_matrix(v.get("H"), n, p, w + ".H"), C=_matrix(v.get("C"), ny, n, w + ".C"),
+            D=_matrix(v.get("D"), ny, m, w + ".D"), G=_matrix(v.get("G"), ny, p, w + ".G")))
+    n_aug = n if feedback == "state" else n + m
+    K = _matrix(gain.get("K"), m, n_aug, "$.gain.K")
+    lmi = doc.get("lmi")
+    X = M = None
+    mu = gamma = None
+    if lmi is not None:
+        X = _matrix(lmi.get("X"), n_aug, n_aug, "$.lmi.X")
+        M = _matrix(lmi.get("M"), m, n_aug, "$.lmi.M")
+        mu = _opt_float(lmi.get("mu"), "$.lmi.mu")
+        gamma = _opt_float(lmi.get("gamma"), "$.lmi.gamma")
+    reg = design.get("region") or {}
+    region = Region(alpha=_opt_float(reg.get("alpha"), "$.design.region.alpha"),
+                    radius=_opt_float(reg.get("radius"), "$.design.region.radius"),
+                    theta_deg=_opt_float(reg.get("theta_deg"), "$.design.region.theta_deg"))
+    return ResultData(
+        name=str(doc.get("name", "")), feedback=feedback,
+        objective=str(design.get("objective", "")), mode=str(design.get("mode", "synthesis")),
+        region=region, n=n, q=q, m=m, p=p, ny=ny, vertices=tuple(vertices),
+        S=_matrix(plant.get("S"), q, q, "$.plant.S"), E=_matrix(plant.get("E"), q, p, "$.plant.E"),
+        parametric=plant.get("parametric"), K=K, X=X, M=M, mu=mu, gamma=gamma,
+        controller=doc.get("controller") or {}, raw=doc)
