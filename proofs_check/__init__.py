@@ -1,0 +1,21 @@
+"""proofs_check: independent verifier of lmifb results (never imports lmifb).
+
+Equation numbers refer to the paper in ``../shared/paper/``. Entry points: :func:`verify` and
+:func:`verify_file`, returning a :class:`Certificate` of :class:`Check` results.
+"""
+
+from ._check import Certificate, Check, Status, Verdict
+from ._data import ResultData, ResultFormatError, parse_result
+from .verify import verify, verify_file
+
+__all__ = [
+    "Certificate",
+    "Check",
+    "ResultData",
+    "ResultFormatError",
+    "Status",
+    "Verdict",
+    "parse_result",
+    "verify",
+    "verify_file",
+]

@@ -1,0 +1,241 @@
+"""Floating-point re-check of the LMIs of Theorems 1 and 2 with rigorous rounding-error bounds.
+
+Equation numbers refer to the paper in ``../shared/paper/``. From the stored ``X``, ``M``, ``mu`` and the
+plant vertices (augmented by :func:`proofs_check.augment.augment`, never taken from the file) every LMI
+block is rebuilt at every vertex ``i``, with ``W_i = A_i X - B_i M``:
+
+* ``hinf``, LMI (12): ``[[He(W_i), H_i, X C_i^T - M^T D_i^T], [*, -mu I, G_i^T], [*, *, -I]] < 0``;
+* ``alpha``, LMI (14): ``He(W_i) + 2 alpha X < 0``;
+* ``radius``, LMI (15): ``[[-r X, W_i], [*, -r X]] < 0``;
+* ``theta``, LMI (16): ``[[sin(t) He(W_i), cos(t)(W_i - W_i^T)], [*, sin(t) He(W_i)]] < 0``;
+* and ``X > 0``.
+
+The LMIs are affine in beta, so feasibility at the N vertices proves it on the whole polytope (the
+Lyapunov matrix X is common).
+
+Each block is formed in floating point while an entrywise bound on the forming error is propagated
+(:class:`Tracked`; a product of inner dimension ``k`` contributes ``gamma_k |A||B|`` with
+``gamma_k = k u / (1 - k u)``, a sum ``u |a + b|``). The check's margin is ``-lambda_max`` of the computed
+block and its tolerance is ``||error||_F + 4 n eps ||L||_2``: the first term bounds the distance of the
+computed block to the exact one (Weyl), the second the backward error of the symmetric eigensolver.
+``margin > tolerance`` therefore proves the exact LMI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._check import Check
+from ._data import ResultData, Vertex
+from .augment import augment
+
+U = np.finfo(float).eps / 2
+EIG_CONSTANT = 4.0
+
+
+@dataclass(frozen=True)
+class Tracked:
+    """A floating-point matrix and an entrywise bound on its distance to the exact value."""
+
+    value: np.ndarray
+    error: np.ndarray
+
+    @classmethod
+    def exact(cls, value: np.ndarray) -> Tracked:
+        value = np.asarray(value, dtype=float)
+        return cls(value, np.zeros_like(value))
+
+    @property
+    def T(self) -> Tracked:
+        return Tracked(self.value.T, self.error.T)
+
+
+def _gamma(k: int) -> float:
+    return k * U / (1 - k * U)
+
+
+def matmul(a: Tracked, b: Tracked) -> Tracked:
+    """Product with error ``gamma_k |a||b| + e_a |b| + (|a| + e_a) e_b``."""
+    value = a.value @ b.value
+    abs_a, abs_b = np.abs(a.value), np.abs(b.value)
+    error = _gamma(max(a.value.shape[1], 1) + 1) * (abs_a @ abs_b)
+    error = error + a.error @ abs_b + (abs_a + a.error) @ b.error
+    return Tracked(value, error)
+
+
+def add(a: Tracked, b: Tracked, sign: float = 1.0) -> Tracked:
+    """``a + sign * b`` (sign = +-1, exact) with the rounding of the sum."""
+    value = a.value + sign * b.value
+    return Tracked(value, a.error + b.error + _gamma(1) * np.abs(value))
+
+
+def scale(c: float, a: Tracked, c_error: float = 0.0) -> Tracked:
+    """``c * a`` where the float ``c`` is within ``c_error`` of the exact scalar."""
+    value = c * a.value
+    error = abs(c) * a.error + c_error * (np.abs(a.value) + a.error) + _gamma(1) * np.abs(value)
+    return Tracked(value, error)
+
+
+def block(rows: list[list[Tracked]]) -> Tracked:
+    """Assemble a block matrix of tracked blocks (placement is exact)."""
+    return Tracked(np.block([[t.value for t in r] for r in rows]),
+                   np.block([[t.error for t in r] for r in rows]))
+
+
+def symmetric_part(X: np.ndarray) -> Tracked:
+    """``(X + X^T) / 2`` as used by the LMIs (exact if ``X`` is stored symmetric)."""
+    X = np.asarray(X, dtype=float)
+    return scale(0.5, add(Tracked.exact(X), Tracked.exact(X.T)))
+
+
+def _zeros(r: int, c: int) -> Tracked:
+    return Tracked.exact(np.zeros((r, c)))
+
+
+def _eye(k: int, c: float = 1.0) -> Tracked:
+    return Tracked.exact(c * np.eye(k))
+
+
+def _sincos(theta_deg: float) -> tuple[float, float, float, float]:
+    """sin and cos of theta with error bounds (3u for the degree conversion, 2u for libm)."""
+    t = theta_deg * math.pi / 180.0
+    s, c = math.sin(t), math.cos(t)
+    return s, 2 * (3 * U * t + 2 * U * abs(s)), c, 2 * (3 * U * t + 2 * U * abs(c))
+
+
+def lmi_block(name: str, param: float | None, v: Vertex, X: Tracked, M: Tracked) -> Tracked:
+    """The LMI matrix of family ``name`` at the augmented vertex ``v`` (must be negative definite)."""
+    A, B = Tracked.exact(v.A), Tracked.exact(v.B)
+    W = add(matmul(A, X), matmul(B, M), -1.0)
+    He = add(W, W.T)
+    if name == "hinf":  # LMI (12)
+        p, ny = v.H.shape[1], v.C.shape[0]
+        Z = add(matmul(Tracked.exact(v.C), X), matmul(Tracked.exact(v.D), M), -1.0)
+        H, G = Tracked.exact(v.H), Tracked.exact(v.G)
+        return block([[He, H, Z.T], [H.T, _eye(p, -float(param)), G.T], [Z, G, _eye(ny, -1.0)]])
+    if name == "alpha":  # LMI (14)
+        return add(He, scale(2.0 * float(param or 0.0), X))
+    if name == "radius":  # LMI (15)
+        rX = scale(-float(param), X)
+        return block([[rX, W], [W.T, rX]])
+    if name == "theta":  # LMI (16)
+        s, ds, c, dc = _sincos(float(param))
+        Gamma, Off = scale(s, He, ds), scale(c, add(W, W.T, -1.0), dc)
+        return block([[Gamma, Off], [Off.T, Gamma]])
+    raise ValueError(f"unknown LMI family {name!r}; expected hinf, alpha, radius or theta")
+
+
+def negative_definite_check(id: str, family: str, title: str, L: Tracked) -> Check:
+    """Check ``L < 0`` from ``-lambda_max`` and the rigorous floating-point tolerance."""
+    k = L.value.shape[0]
+    if k == 0:
+        return Check.from_margin(id, family, title, math.inf, 0.0, {"size": 0})
+    lam = np.linalg.eigvalsh(L.value)
+    norm = float(np.max(np.abs(lam)))
+    forming = float(np.linalg.norm(L.error, "fro"))
+    solver = EIG_CONSTANT * k * np.finfo(float).eps * norm
+    tol = (forming + solver) * (1 + 1e-6)
+    margin = -float(lam[-1])
+    evidence = {"lambda_max": float(lam[-1]), "norm_L": norm, "forming_error_bound": forming,
+                "eigensolver_bound": solver, "bound": tol, "size": k,
+                "relative_margin": margin / norm if norm > 0 else 0.0}
+    return Check.from_margin(id, family, title, margin, tol, evidence)
+
+
+def region_families(data: ResultData) -> list[tuple[str, float | None]]:
+    """LMI families implied by ``design.region`` / ``objective``, plus those listed in ``lmi.families``.
+
+    ``alpha`` null is treated as 0; when no listed family implies Hurwitz stability (hinf, alpha,
+    theta), the alpha LMI with alpha = 0 is added so that stability itself is always proved.
+    """
+    lmi = data.raw.get("lmi") or {}
+    listed = set(lmi.get("families") or [])
+    reg = data.region
+    wanted = set(listed)
+    if reg.alpha is not None:
+        wanted.add("alpha")
+    if reg.radius is not None:
+        wanted.add("radius")
+    if reg.theta_deg is not None:
+        wanted.add("theta")
+    if data.objective == "hinf":
+        wanted.add("hinf")
+    if not wanted & {"hinf", "alpha", "theta"}:
+        wanted.add("alpha")
+    params = {"hinf": data.mu, "alpha": reg.alpha or 0.0, "radius": reg.radius,
+              "theta": reg.theta_deg}
+    return [(f, params[f]) for f in ("hinf", "alpha", "radius", "theta") if f in wanted]
+
+
+_TITLES = {"hinf": "H-infinity LMI (12) of Theorem 1", "alpha": "decay-rate LMI (14) of Theorem 2",
+           "radius": "disk LMI (15) of Theorem 2", "theta": "sector LMI (16) of Theorem 2"}
+
+
+def lmi_checks(data: ResultData, X: Tracked, M: Tracked, prefix: str = "lmi", family: str = "lmi",
+               families: list[tuple[str, float | None]] | None = None) -> list[Check]:
+    """All LMIs of Theorems 1-2 at every vertex plus ``X > 0`` for the given (tracked) X and M.
+
+    ``families`` defaults to :func:`region_families`; ``M = K X`` (tracked) gives the analysis LMIs.
+    """
+    checks = [negative_definite_check(f"{prefix}.X", family, "Lyapunov matrix X is positive definite",
+                                      scale(-1.0, X))]
+    aug = [augment(data.feedback, v) for v in data.vertices]
+    for name, param in (region_families(data) if families is None else families):
+        for i, v in enumerate(aug, start=1):
+            cid, title = f"{prefix}.{name}.v{i}", f"{_TITLES[name]} at vertex {i}"
+            if param is None:
+                checks.append(Check.from_margin(cid, family, title, -math.inf, 0.0,
+                                                {"reason": f"parameter of family {name} is missing"}))
+                continue
+            checks.append(negative_definite_check(cid, family, title,
+                                                  lmi_block(name, param, v, X, M)))
+    return checks
+
+
+def check_lmis(data: ResultData) -> list[Check]:
+    """Family ``lmi``: the stored ``X, M, mu`` satisfy every LMI at every vertex (synthesis mode)."""
+    if data.X is None or data.M is None:
+        return []
+    return lmi_checks(data, symmetric_part(data.X), Tracked.exact(data.M))
+
+
+def _relative_gap(check_id: str, title: str, gap: float, scale_: float, threshold: float,
+                  evidence: dict) -> Check:
+    rel = gap / scale_ if scale_ > 0 else gap
+    return Check.from_margin(check_id, "consistency", title, threshold - rel, 0.0,
+                             {**evidence, "relative_difference": rel, "threshold": threshold})
+
+
+def check_consistency(data: ResultData) -> list[Check]:
+    """Family ``consistency``: stored ``augmented.vertices``, ``gain.K`` vs ``M X^-1``, symmetric X."""
+    checks = []
+    stored = (data.raw.get("augmented") or {}).get("vertices")
+    if stored is not None:
+        worst, where = 0.0, ""
+        for i, v in enumerate(data.vertices):
+            mine = augment(data.feedback, v)
+            for f in ("A", "B", "H", "C", "D", "G"):
+                ref = getattr(mine, f)
+                try:
+                    got = np.array(stored[i][f], dtype=float).reshape(ref.shape)
+                except (IndexError, KeyError, TypeError, ValueError):
+                    got = np.full(ref.shape, np.inf)
+                gap = float(np.max(np.abs(got - ref), initial=0.0)) / max(1.0, np.max(np.abs(ref), initial=0.0))
+                if gap > worst or not where:
+                    worst, where = gap, f"vertex {i + 1}, {f}"
+        if len(stored) != len(data.vertices):
+            worst, where = math.inf, "number of vertices"
+        checks.append(_relative_gap("consistency.augmented", "stored augmented system equals the rebuild",
+                                    worst, 1.0, 1e-12, {"worst": where}))
+    if data.X is not None and data.M is not None:
+        residual = float(np.linalg.norm(data.K @ data.X - data.M, 2))
+        size = float(np.linalg.norm(data.K, 2) * np.linalg.norm(data.X, 2) + np.linalg.norm(data.M, 2))
+        checks.append(_relative_gap("consistency.gain", "stored K equals M X^-1 (residual K X - M)",
+                                    residual, size, 1e-8, {"residual": residual}))
+        asym = float(np.max(np.abs(data.X - data.X.T)))
+        checks.append(_relative_gap("consistency.X-symmetric", "stored X is symmetric", asym,
+                                    float(np.max(np.abs(data.X))), 1e-12, {}))
+    return checks

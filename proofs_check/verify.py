@@ -1,0 +1,155 @@
+"""Run every check family on a results document and build the :class:`~proofs_check._check.Certificate`.
+
+Equation numbers refer to the paper in ``../shared/paper/``. The document is read through
+:func:`proofs_check._data.parse_result` only (plain data, schema ``lmifb/result/v1``); nothing of
+``lmifb`` is imported. Families, in order: ``controllability`` and ``theorems`` (Theorems 3-4),
+``consistency``, ``lmi`` (Theorems 1-2 in floating point with rigorous error bounds), ``lmi-exact``
+(exact rational arithmetic), ``poles``, ``poles-grid``, ``poles-box``, ``hinf``, ``hinf-grid``,
+``equivalence`` (realized vs design closed loop) and, in audit mode, ``lyapunov``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ._check import Certificate, Check
+from ._data import ResultData, ResultFormatError, parse_result
+
+__all__ = ["verify", "verify_file", "ResultFormatError"]
+
+
+def _guarded(family: str, run: Callable[[], list[Check]]) -> list[Check]:
+    """Run a family; a missing optional module becomes an inconclusive check, not a crash."""
+    try:
+        return run()
+    except ImportError as exc:
+        return [Check.from_margin(f"{family}.unavailable", family, f"{family} checks could not run",
+                                  math.nan, 0.0, {"reason": f"import failed: {exc}"})]
+
+
+def _controllability(data: ResultData) -> list[Check]:
+    from .controllability import check_controllability
+    return check_controllability(data)
+
+
+def _hinf(data: ResultData) -> list[Check]:
+    from .augment import closed_loop
+    from .hinf import check_hinf
+    gamma = data.gamma
+    if gamma is None and data.mu is not None:
+        gamma = math.sqrt(data.mu)
+    if gamma is None:
+        return []
+    loops = [closed_loop(data.feedback, v, data.K) for v in data.vertices]
+    return check_hinf([(c.A, c.H, c.C, c.G) for c in loops], gamma)
+
+
+def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str, Callable]]:
+    from . import equivalence, lmi, poles
+    families: list[tuple[str, Callable]] = [
+        ("controllability", lambda: _controllability(data)),
+        ("consistency", lambda: lmi.check_consistency(data) + equivalence.check_gain_blocks(data)),
+        ("lmi", lambda: lmi.check_lmis(data)),
+    ]
+    if exact:
+        from . import exact as exact_layer
+        families.append(("lmi-exact", lambda: exact_layer.check_lmis_exact(data)))
+    families += [
+        ("poles", lambda: poles.check_poles(data)),
+        ("poles-grid", lambda: poles.check_poles_grid(data, grid_points)),
+        ("poles-box", lambda: poles.check_poles_box(data)),
+        ("hinf", lambda: _hinf(data)),
+        ("hinf-grid", lambda: poles.check_hinf_grid(data)),
+        ("equivalence", lambda: equivalence.check_equivalence(data)),
+    ]
+    if data.X is None:
+        from . import lyapunov
+        families.append(("lyapunov", lambda: lyapunov.check_lyapunov(data)))
+    return families
+
+
+def _scope(data: ResultData, checks: list[Check]) -> str:
+    """Words on what was proved over which set."""
+    N = len(data.vertices)
+    parts = []
+    if data.X is not None:
+        parts.append(
+            f"The LMIs of Theorems 1-2 were re-evaluated at all {N} vertices of the polytope with the "
+            "stored X and M (floating point with rigorous rounding bounds"
+            + (", and in exact rational arithmetic" if any(c.family == "lmi-exact" for c in checks) else "")
+            + "). The LMIs are affine in beta, so feasibility at the N vertices proves it on the whole "
+            "polytope (the Lyapunov matrix X is common): the region and H-infinity claims hold for every "
+            "plant in the convex hull of the vertices, for the gain K = M X^-1 "
+            "(lmi-exact.gain: for the stored floating-point K itself).")
+    else:
+        lyap = [c for c in checks if c.family == "lyapunov" and c.id.endswith(".region")]
+        if lyap and lyap[0].passed:
+            parts.append("Audit mode: a common Lyapunov matrix was found and verified, so quadratic "
+                         "D-stability of the given gain is certified on the whole polytope.")
+        else:
+            parts.append("Audit mode: no common Lyapunov matrix was verified; pole placement is only "
+                         "sampled (vertex and grid eigenvalues), not proved on the whole polytope.")
+    parts.append("Closed-loop eigenvalues were computed at the vertices and sampled on a simplex grid "
+                 "(evidence, not proof, between grid points).")
+    par = data.parametric
+    if par:
+        affine = par.get("affine") or {}
+        if all(affine.values()):
+            parts.append("The physical parameter box maps affinely into the polytope, so the polytope "
+                         "results cover the box.")
+        else:
+            parts.append("Some plant entries are not affine in the physical parameters "
+                         f"({', '.join(k for k, v in affine.items() if not v)}): the physical box is not "
+                         "contained in the polytope by construction and was only sampled (poles-box).")
+    parts.append("The realized position/velocity controller was checked to be similar to the design "
+                 "closed loop at every vertex (equivalence), so every property of the design loop "
+                 "transfers to the implemented loop (for consistent initialization).")
+    return " ".join(parts)
+
+
+def verify(result: dict[str, Any], grid_points: int = 2000, exact: bool = True) -> Certificate:
+    """Re-derive every claim of a results document and return the certificate.
+
+    Parameters
+    ----------
+    result
+        The parsed JSON document (schema ``lmifb/result/v1``).
+    grid_points
+        Number of points of the simplex grid of ``poles-grid``.
+    exact
+        Run the exact rational layer ``lmi-exact`` (slower).
+
+    Returns
+    -------
+    Certificate
+        ``certified`` only if every check passes.
+
+    Raises
+    ------
+    ResultFormatError
+        If the document does not follow ``lmifb/result/v1`` (the message names the field).
+    """
+    data = parse_result(result)
+    checks: list[Check] = []
+    for family, run in _families(data, grid_points, exact):
+        checks.extend(_guarded(family, run))
+    return Certificate.from_checks(checks, _scope(data, checks))
+
+
+def verify_file(path: str | Path, grid_points: int = 2000, exact: bool = True) -> Certificate:
+    """:func:`verify` on a ``results.json`` file.
+
+    Raises
+    ------
+    ResultFormatError
+        If the file is not valid JSON or not a ``lmifb/result/v1`` document.
+    """
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ResultFormatError(f"$: {path} is not valid JSON ({exc})") from None
+    return verify(doc, grid_points=grid_points, exact=exact)
