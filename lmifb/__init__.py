@@ -1,0 +1,49 @@
+"""lmifb: verification-first robust LMI control of uncertain mechanical systems.
+
+Equation numbers throughout refer to the paper in ``../shared/paper/`` ("Implementations of Full State
+Feedback Robust Control Designs for Mechanical Systems Using Only Positions or Velocities Output
+Feedback"). Heavy dependencies (cvxpy, python-control, matplotlib) are imported lazily.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .errors import AssumptionError, DesignFileError, InfeasibleError, LmifbError, SolverError
+from .model import PlantVertex, PolytopicPlant, plant_from_statespace, plant_from_vertices
+from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
+
+__version__ = "0.1.0"
+
+_LAZY = {
+    "load_design": ("design_file", "load_design"),
+    "synthesize": ("synthesis", "synthesize"),
+    "audit": ("synthesis", "audit"),
+    "design": ("pipeline", "design"),
+    "realize": ("realize", "realize"),
+    "realize_position_feedback": ("realize", "realize_position_feedback"),
+    "realize_velocity_feedback": ("realize", "realize_velocity_feedback"),
+    "realize_state_feedback": ("realize", "realize_state_feedback"),
+    "augment_for_position_feedback": ("augment", "augment_for_position_feedback"),
+    "augment_for_velocity_feedback": ("augment", "augment_for_velocity_feedback"),
+    "Design": ("result", "Design"),
+    "RealizedController": ("realize", "RealizedController"),
+    "LmiProblem": ("_problem", "LmiProblem"),
+}
+
+__all__ = sorted([
+    "AssumptionError", "DesignFileError", "DesignSpec", "Feedback", "InfeasibleError", "LmifbError",
+    "Objective", "PlantVertex", "PolytopicPlant", "Region", "SolverError", "SolverOptions",
+    "plant_from_statespace", "plant_from_vertices", "__version__", *_LAZY,
+])
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(f".{module}", __name__), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'lmifb' has no attribute {name!r}")

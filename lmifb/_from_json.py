@@ -1,0 +1,101 @@
+"""Inverse of :meth:`lmifb.result.Design.to_json`: results.json -> :class:`~lmifb.result.Design`.
+
+Equation numbers refer to the paper in ``../shared/paper/``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._parametric import build_parametric, compile_matrix
+from .errors import DesignFileError
+from .model import MATRICES, PlantVertex, PolytopicPlant
+from .realize import RealizedController
+from .result import RESULT_SCHEMA, Design, SolverReport
+from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
+
+
+def _arr(value: Any, rows: int, cols: int) -> np.ndarray:
+    if rows == 0 or cols == 0:
+        return np.zeros((rows, cols))
+    return np.array(value, dtype=float).reshape(rows, cols)
+
+
+def _vertex(v: dict[str, Any], n: int, m: int, p: int, ny: int) -> PlantVertex:
+    dims = {"A": (n, n), "B": (n, m), "H": (n, p), "C": (ny, n), "D": (ny, m), "G": (ny, p)}
+    return PlantVertex(**{k: _arr(v[k], *dims[k]) for k in MATRICES})
+
+
+def plant_from_json(pj: dict[str, Any]) -> PolytopicPlant:
+    n, q, m, p, ny = (int(pj[k]) for k in ("n", "q", "m", "p", "ny"))
+    verts = tuple(_vertex(v, n, m, p, ny) for v in pj["vertices"])
+    names = pj["names"]
+    return PolytopicPlant(vertices=verts, q=q, S=_arr(pj["S"], q, q), E=_arr(pj["E"], q, p),
+                          state_names=tuple(names["states"]), input_names=tuple(names["inputs"]),
+                          disturbance_names=tuple(names["disturbances"]),
+                          output_names=tuple(names["outputs"]),
+                          parametric=_parametric(pj.get("parametric"), n, m, p, ny))
+
+
+def _parametric(par: dict[str, Any] | None, n: int, m: int, p: int, ny: int) -> Any:
+    if par is None:
+        return None
+    params = {k: ((v["value"], v["value"]) if "value" in v else (v["min"], v["max"]))
+              for k, v in par["parameters"].items()}
+    compiled, problems = {}, []
+    for key, rows in par["expressions"].items():
+        c, errs = compile_matrix(rows, set(params), f"$.plant.parametric.expressions.{key}")
+        problems += errs
+        compiled[key] = c
+    if problems:
+        raise DesignFileError(problems)
+    shapes = {"A": (n, n), "B": (n, m), "H": (n, p), "C": (ny, n), "D": (ny, m), "G": (ny, p)}
+    return build_parametric({k: (float(a), float(b)) for k, (a, b) in params.items()}, compiled,
+                            par["expressions"], shapes)
+
+
+def _spec(doc: dict[str, Any], plant: PolytopicPlant) -> DesignSpec:
+    d = doc["design"]
+    limits = d.get("limits")
+    gain = np.array(doc["gain"]["K"], dtype=float) if d.get("mode") == "audit" else None
+    return DesignSpec(name=doc["name"], plant=plant, feedback=Feedback(d["feedback"]),
+                      region=Region(**d["region"]), objective=Objective(d["objective"]),
+                      u_max=None if not limits else tuple(limits["u_max"]),
+                      solver=SolverOptions(**d["solver"]), gain=gain, gain_source=d.get("gain_source"),
+                      simulations=tuple(d.get("scenarios") or ()), description=d.get("description", ""))
+
+
+def _controller(c: dict[str, Any]) -> RealizedController:
+    nc, m = int(c["nc"]), len(c["Cc"])
+    nm = len(c["measurements"])
+    return RealizedController(kind=Feedback(c["kind"]), Ac=_arr(c["Ac"], nc, nc), Bc=_arr(c["Bc"], nc, nm),
+                              Cc=_arr(c["Cc"], m, nc), Dc=_arr(c["Dc"], m, nm),
+                              measurements=tuple(c["measurements"]),
+                              measurement_kind=tuple(c["measurement_kind"]),
+                              state_names=tuple(c["state_names"]), initialization=dict(c["initialization"]))
+
+
+def design_from_json(doc: dict[str, Any]) -> Design:
+    """Rebuild the design; raises :class:`DesignFileError` for a document of another schema."""
+    if doc.get("schema") != RESULT_SCHEMA:
+        raise DesignFileError([("$.schema", f"expected '{RESULT_SCHEMA}', got {doc.get('schema')!r}")])
+    plant = plant_from_json(doc["plant"])
+    spec = _spec(doc, plant)
+    n_aug, m = int(doc["augmented"]["n"]), plant.m
+    aug = tuple(_vertex(v, n_aug, m, plant.p, plant.ny) for v in doc["augmented"]["vertices"])
+    g, lmi = doc["gain"], doc.get("lmi")
+    opt = lambda key, r, c: None if g.get(key) is None else _arr(g[key], r, c)  # noqa: E731
+    k3_cols = m if spec.feedback is not Feedback.STATE else 0
+    return Design(
+        spec=spec, augmented=aug, K=_arr(g["K"], m, n_aug), K1=opt("K1", m, plant.q),
+        K2=opt("K2", m, plant.q), K3=None if not k3_cols else opt("K3", m, m),
+        X=None if lmi is None else _arr(lmi["X"], n_aug, n_aug),
+        M=None if lmi is None else _arr(lmi["M"], m, n_aug),
+        mu=None if lmi is None else lmi["mu"], epsilon=None if lmi is None else lmi["epsilon"],
+        families=tuple(lmi["families"]) if lmi else tuple(
+            (["hinf"] if spec.objective is Objective.HINF else []) + spec.region.families()),
+        controller=_controller(doc["controller"]),
+        solver=None if doc.get("solver") is None else SolverReport(**doc["solver"]),
+        scaling=None if lmi is None else tuple(lmi["scaling"]["state_scale"]))

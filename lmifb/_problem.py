@@ -1,0 +1,252 @@
+"""The LMI problem of Theorems 1-2 stated once in cvxpy, with the region as DPP parameters.
+
+Equation numbers refer to the paper in ``../shared/paper/``. Steps, each with its inverse:
+
+* **scale** (:func:`state_scaling`): ``x = T x_hat`` with a diagonal ``T`` from balancing the vertex
+  matrices, and LMIs divided by ``s = max_i ||A_hat_i||``. A congruence with ``T^{-1}`` maps every LMI of the
+  scaled problem onto the original one, so ``X = T X_hat T``, ``M = M_hat T`` (``K = K_hat T^{-1}``).
+* **state** (:class:`LmiProblem`): common ``X``, ``M`` over the vertices; each LMI ``<= -eps I`` with an
+  explicit margin ``eps`` larger than the solver tolerance; ``X >= eps I`` (``X >= I`` for ``min-gain``
+  and ``feasible``, whose LMIs are homogeneous in ``(X, M)``).
+* **solve** (:meth:`LmiProblem.solve`): the region values are ``cp.Parameter`` s, so a sweep over alpha
+  or r re-uses the compiled problem (DPP).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
+from .model import PlantVertex
+from .spec import Objective, Region
+
+
+def state_scaling(vertices: tuple[PlantVertex, ...]) -> np.ndarray:
+    """Diagonal scaling ``t`` (``x = diag(t) x_hat``) from balancing the couplings of ``A``, ``B``,
+    ``H`` and ``C`` (``|A| + |B||B|^T + |H||H|^T + |C|^T|C|``, each weighted to the size of ``A``)."""
+    n = vertices[0].A.shape[0]
+    acc = np.zeros((n, n))
+    for v in vertices:
+        a = max(np.linalg.norm(v.A, 2), 1e-300)
+        acc += np.abs(v.A)
+        for F in (v.B, v.H):
+            if F.size and np.any(F):
+                f = np.abs(F)
+                acc += (f @ f.T) * (a / np.linalg.norm(F, 2) ** 2)
+        if v.C.size and np.any(v.C):
+            c = np.abs(v.C)
+            acc += (c.T @ c) * (a / np.linalg.norm(v.C, 2) ** 2)
+    acc += 1e-12 * max(acc.max(), 1.0) * np.ones((n, n))
+    _, (scale, _) = scipy.linalg.matrix_balance(acc, permute=False, separate=True)
+    return np.clip(scale, 1e-6, 1e6)
+
+
+def scale_vertex(v: PlantVertex, t: np.ndarray, xi: float = 1.0) -> PlantVertex:
+    """``A_hat = T^-1 A T``, ``B_hat = T^-1 B``, ``H_hat = T^-1 H / sqrt(xi)``, ``C_hat = C T sqrt(xi)``.
+
+    With ``X = xi T X_hat T`` and ``M = xi M_hat T`` LMI (12) for the hatted data is a congruence of the
+    original one (blocks scaled by ``diag(T^-1/sqrt(xi), I, I)``), and (14)-(16) are homogeneous."""
+    r = np.sqrt(xi)
+    return PlantVertex(A=v.A * t[None, :] / t[:, None], B=v.B / t[:, None], H=v.H / t[:, None] / r,
+                       C=v.C * t[None, :] * r, D=v.D * r, G=v.G)
+
+
+def output_scaling(vertices: tuple[PlantVertex, ...], t: np.ndarray) -> float:
+    """``xi`` balancing ``||H_hat||`` against ``||[C_hat D]||`` (1 when either is absent)."""
+    h = max(np.linalg.norm(v.H / t[:, None], 2) if v.H.size else 0.0 for v in vertices)
+    c = max(np.linalg.norm(np.hstack([v.C * t[None, :], v.D]), 2) if v.C.size else 0.0 for v in vertices)
+    return float(h / c) if h > 0 and c > 0 else 1.0
+
+
+CENTRE_MAX_SIZE = 40   # log-det centring costs O(n^3) exponential cones; skipped above this size
+
+
+@dataclass(frozen=True)
+class RawSolution:
+    status: str
+    X: np.ndarray | None
+    M: np.ndarray | None
+    mu: float | None
+    objective_value: float | None
+    solve_time_s: float
+    setup_time_s: float
+    solver: str
+
+
+def _sym(L: Any) -> Any:
+    return 0.5 * (L + L.T)
+
+
+class LmiProblem:
+    """LMIs (12), (14)-(16) at every design vertex, stated once; solve it for any region values."""
+
+    def __init__(self, vertices: tuple[PlantVertex, ...], objective: Objective, families: list[str],
+                 epsilon: float = 1e-6, scaling: bool = True, t: np.ndarray | None = None) -> None:
+        import cvxpy as cp
+
+        t0 = time.perf_counter()
+        if t is not None:
+            self.t = np.asarray(t, dtype=float)
+        else:
+            self.t = state_scaling(vertices) if scaling else np.ones(vertices[0].A.shape[0])
+        self.xi = output_scaling(vertices, self.t) if scaling and "hinf" in families else 1.0
+        scaled = tuple(scale_vertex(v, self.t, self.xi) for v in vertices)
+        self.s = max(1.0, max(np.linalg.norm(v.A, 2) for v in scaled))
+        self.objective, self.families, self.epsilon = objective, list(families), epsilon
+        n, m = scaled[0].B.shape
+        self.X = cp.Variable((n, n), symmetric=True, name="X")
+        self.M = cp.Variable((m, n), name="M")
+        self.mu = cp.Variable(nonneg=True, name="mu") if "hinf" in families else None
+        self.alpha = cp.Parameter(nonneg=True, name="alpha")
+        self.radius = cp.Parameter(nonneg=True, name="radius")
+        self.sin_t = cp.Parameter(nonneg=True, name="sin_theta")
+        self.cos_t = cp.Parameter(nonneg=True, name="cos_theta")
+        self.cap = cp.Parameter(nonneg=True, name="objective_cap")
+        self.x_cap = cp.Parameter(nonneg=True, name="x_cap")
+        self._lmi_list = self._lmis(scaled, cp)
+        cons = self._base(cp) + [L << -eps_i for L, eps_i in self._lmi_list]
+        self.goal = self._objective(cons, cp)
+        self.problem = cp.Problem(cp.Minimize(self.goal), cons)
+        self._gain_constraint = cons[-1] if objective is Objective.MIN_GAIN else None
+        self.centre: Any = None
+        self.build_time_s = time.perf_counter() - t0
+
+    def _base(self, cp: Any) -> list[Any]:
+        n = self.X.shape[0]
+        homogeneous = self.objective is not Objective.HINF
+        return [self.X >> (np.eye(n) if homogeneous else self.epsilon * np.eye(n))]
+
+    def _lmis(self, scaled: tuple[PlantVertex, ...], cp: Any) -> list[tuple[Any, np.ndarray]]:
+        """Every LMI (symmetrized) with its required margin ``eps I``."""
+        eps, s, X, M = self.epsilon, self.s, self.X, self.M
+        out = []
+        for v in scaled:
+            A, B = v.A / s, v.B / s
+            blocks = []
+            if "hinf" in self.families:   # Eq. (12) (not divided by s: its -I block fixes the scale)
+                blocks.append(hinf_blocks(v.A, v.B, v.H, v.C, v.D, v.G, X, M, self.mu))
+            if "alpha" in self.families:  # Eqs. (14)-(16) divided by s (homogeneous)
+                blocks.append(alpha_blocks(A, B, X, M, self.alpha / s))
+            if "radius" in self.families:
+                blocks.append(radius_blocks(A, B, X, M, self.radius / s))
+            if "theta" in self.families:
+                blocks.append(theta_blocks(A, B, X, M, self.sin_t, self.cos_t))
+            for b in blocks:
+                L = cp.bmat(b)
+                out.append((_sym(L), eps * np.eye(L.shape[0])))
+        return out
+
+    def _objective(self, cons: list[Any], cp: Any) -> Any:
+        if self.objective is Objective.HINF:
+            return self.mu
+        if self.objective is Objective.MIN_GAIN:
+            self.kappa = cp.Variable(nonneg=True, name="kappa")
+            m, n = self.M.shape
+            cons.append(cp.bmat([[self.kappa * np.eye(n), self.M.T], [self.M, self.kappa * np.eye(m)]]) >> 0)
+            return self.kappa
+        return cp.trace(self.X) / self.X.shape[0]
+
+    def solve(self, region: Region, solver: str = "CLARABEL", timeout_s: float | None = None,
+              backoff: float = 0.01) -> RawSolution:
+        """Solve for ``region`` (phase 1: optimum; phase 2: centre within ``backoff``); the solution
+        is returned in ORIGINAL coordinates (unscaled)."""
+        import cvxpy as cp
+
+        self.alpha.value = float(region.alpha or 0.0)
+        self.radius.value = float(region.radius or 1.0)
+        theta = np.deg2rad(region.theta_deg if region.theta_deg is not None else 45.0)
+        self.sin_t.value, self.cos_t.value = float(np.sin(theta)), float(np.cos(theta))
+        opts = _solver_options(solver, timeout_s)
+        t0 = time.perf_counter()
+        solve_time = 0.0
+        try:
+            self.problem.solve(solver=solver, **opts)
+        except cp.error.SolverError as exc:
+            return RawSolution(f"solver_error: {exc}", None, None, None, None,
+                               time.perf_counter() - t0, 0.0, solver)
+        solve_time = _stat_time(self.problem)
+        status, value = self.problem.status, self.problem.value
+        if status == "optimal" and backoff > 0 and self.X.value is not None:
+            solve_time += self._centre(value, backoff, solver, opts)
+        total = time.perf_counter() - t0
+        return self._unscaled(status, solve_time, max(total - solve_time, 0.0), solver, value)
+
+    def _centre_problem(self, cp: Any) -> Any:
+        """Phase 2, the analytic centre: maximize ``sum log det(-L_k) + log det(X)`` with the
+        objective within ``cap`` and ``X <= x_cap I``. Built on first use, then re-used (DPP)."""
+        if self.centre is None:
+            n = self.X.shape[0]
+            terms = [cp.log_det(-L) for L, _ in self._lmi_list] + [cp.log_det(self.X)]
+            cons = self._base(cp) + [self.goal <= self.cap, self.X << self.x_cap * np.eye(n)]
+            if self._gain_constraint is not None:
+                cons.append(self._gain_constraint)
+            self.centre = cp.Problem(cp.Maximize(sum(terms)), cons)
+        return self.centre
+
+    def _centre(self, value: float, backoff: float, solver: str, opts: dict[str, Any]) -> float:
+        """Move the phase-1 point to the analytic centre of {objective <= (1 + backoff) optimum}, so
+        that the certificate does not sit on the boundary of the feasible set. If the solver cannot
+        (status not optimal, or the centre violates the phase-1 margins), the phase-1 point is
+        restored: centring may only improve the certificate, never replace it."""
+        import cvxpy as cp
+
+        if self.X.shape[0] > CENTRE_MAX_SIZE:
+            return 0.0
+        keep = {v: v.value.copy() if isinstance(v.value, np.ndarray) else v.value
+                for v in self.problem.variables()}
+        self.cap.value = max(float(value), 0.0) * (1 + backoff) + 1e-12
+        self.x_cap.value = 10.0 * float(np.linalg.eigvalsh(self.X.value)[-1])
+        centre = self._centre_problem(cp)
+        try:
+            centre.solve(solver=solver, **opts)
+            ok = centre.status == "optimal" and self._margins_hold()
+        except cp.error.SolverError:
+            ok = False
+        if not ok:
+            for var, val in keep.items():
+                var.value = val
+        return _stat_time(centre) if ok else 0.0
+
+    def _margins_hold(self) -> bool:
+        for L, eps_i in self._lmi_list:
+            val = L.value
+            if val is None or np.linalg.eigvalsh(val)[-1] > -eps_i[0, 0]:
+                return False
+        return True
+
+    def _unscaled(self, status: str, solve_time: float, setup: float, solver: str,
+                  value: float | None) -> RawSolution:
+        if self.X.value is None or self.M.value is None:
+            return RawSolution(status, None, None, None, None, solve_time, setup, solver)
+        t = self.t
+        X = self.xi * self.X.value * np.outer(t, t)
+        X = 0.5 * (X + X.T)
+        M = self.xi * self.M.value * t[None, :]
+        mu = None if self.mu is None else float(self.mu.value)
+        return RawSolution(status, X, M, mu, None if value is None else float(value), solve_time,
+                           setup, solver)
+
+
+def _stat_time(problem: Any) -> float:
+    stats = problem.solver_stats
+    return float(stats.solve_time) if stats and stats.solve_time is not None else 0.0
+
+
+def _solver_options(solver: str, timeout_s: float | None) -> dict[str, Any]:
+    if solver == "CLARABEL":
+        opts: dict[str, Any] = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9,
+                                "max_iter": 300}
+        if timeout_s:
+            opts["time_limit"] = float(timeout_s)
+        return opts
+    if solver == "SCS":
+        opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 200000}
+        if timeout_s:
+            opts["time_limit_secs"] = float(timeout_s)
+        return opts
+    return {}

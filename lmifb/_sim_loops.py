@@ -1,0 +1,243 @@
+r"""Closed-loop right-hand sides and the piecewise integrator behind :mod:`lmifb.simulate`.
+
+Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
+Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback).
+
+Two loops are integrated for every run:
+
+* the *realized* loop: plant plus the controller ``xi' = Ac xi + Bc y_m``, ``u = Cc xi + Dc y_m`` that
+  only measures positions (Eqs. (31)-(34)) or only velocities (Fig. 5), and
+* the *design* loop: the augmented plant with full-state gain ``K`` -- position ``u' = -K [x; u]``
+  (Eqs. (18)-(21)), velocity ``u = -K [x; z]``, ``z' = -u`` (Eqs. (37)-(41)), state ``u = -K x`` (Eq. (5)).
+
+Position-type disturbances. When the disturbance is the exogenous position ``omega`` (the road height
+``z_r`` of Eq. (62), ``w = omega'``), a square road would make ``w`` a train of impulses. With the shifted
+state :math:`\tilde x = x - H_s \omega` (constant :math:`H_s`) the impulses cancel:
+
+.. math::
+
+    \dot{\tilde x} = A x + B u + H w - H_s \dot\omega = A \tilde x + B u + A H \omega
+    \quad (H_s = H),
+
+and for a nonlinear model :math:`\dot x = f(x, u) + H_s w` likewise :math:`\dot{\tilde x} = f(\tilde x +
+H_s\omega, u)`. Only :math:`\omega` (bounded, piecewise smooth) is needed; :math:`x = \tilde x + H_s\omega`
+jumps with the road, as the physical relative positions and damper-driven velocities do. A velocity
+controller measures ``w`` through ``Bc_w`` (``Dc_w`` must vanish); its state is shifted the same way,
+:math:`\tilde\xi = \xi - B_{c,w}\omega`, so :math:`\dot{\tilde\xi} = A_c \xi + B_{c,v} v`. When the
+disturbance is given as ``w`` itself, nothing is shifted and ``omega = integral of w`` is an extra state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from lmifb.errors import SolverError
+
+RTOL = 1e-9
+ATOL = 1e-12
+METHOD = "LSODA"
+
+Vector = np.ndarray
+SignalFn = Callable[[object], np.ndarray]
+
+
+@dataclass(frozen=True)
+class PlantModel:
+    """Plant at one parameter point: ``x' = rhs(x, u, w)`` and the shift matrix ``H_s`` (n x p)."""
+
+    n: int
+    q: int
+    m: int
+    p: int
+    rhs: Callable[[Vector, Vector, Vector], Vector]
+    shift: np.ndarray
+    linear: bool
+
+
+@dataclass(frozen=True)
+class ControllerData:
+    """Realized controller (contract ``controller``) plus the design gain ``K`` and the plant's ``S, E``."""
+
+    kind: str
+    Ac: np.ndarray
+    Bc: np.ndarray
+    Cc: np.ndarray
+    Dc: np.ndarray
+    K: np.ndarray
+    S: np.ndarray
+    E: np.ndarray
+    measured_disturbances: int
+
+    @property
+    def nc(self) -> int:
+        """Number of controller states."""
+        return self.Ac.shape[0]
+
+    @property
+    def q(self) -> int:
+        """Number of positions."""
+        return self.S.shape[0]
+
+    def design_states(self) -> int:
+        """Extra states of the design loop: ``u`` (position) or ``z`` (velocity), none for state."""
+        return 0 if self.kind == "state" else self.K.shape[0]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A time interval without jumps: the disturbance restricted to it."""
+
+    a: float
+    b: float
+    signal: SignalFn
+
+
+@dataclass(frozen=True)
+class LoopSetup:
+    """What the right-hand sides share: plant, controller, disturbance mode and actuator limit."""
+
+    plant: PlantModel
+    ctrl: ControllerData
+    position_mode: bool
+    u_max: np.ndarray | None
+
+    def omega_w(self, t, y: np.ndarray, signal: SignalFn) -> tuple[np.ndarray, np.ndarray]:
+        """``(omega, w)`` at ``t`` (scalar or array) for a loop whose last ``p`` states hold ``omega``."""
+        p = self.plant.p
+        if self.position_mode:
+            omega = signal(t)
+            return omega, np.zeros_like(omega)
+        return y[y.shape[0] - p:], signal(t)
+
+    def clip(self, u: np.ndarray) -> np.ndarray:
+        """Actuator saturation (identity without limits)."""
+        if self.u_max is None:
+            return u
+        limit = self.u_max if u.ndim == 1 else self.u_max[:, None]
+        return np.clip(u, -limit, limit)
+
+    def extra(self) -> int:
+        """Number of ``omega`` states appended to every loop (``p`` when ``w`` is given, else 0)."""
+        return 0 if self.position_mode else self.plant.p
+
+
+def measurements(setup: LoopSetup, x: np.ndarray, omega: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The measurement vector ``y_m`` of the contract: position ``[d; omega]``, velocity ``[v; w]``,
+    state ``x`` (works on one sample or on columns of samples)."""
+    ctrl, q = setup.ctrl, setup.ctrl.q
+    if ctrl.kind == "state":
+        return x
+    extra = ctrl.measured_disturbances
+    if ctrl.kind == "position":
+        return np.concatenate([x[:q], omega[:extra]], axis=0)
+    return np.concatenate([x[q:], w[:extra]], axis=0)
+
+
+def controller_shift(setup: LoopSetup) -> np.ndarray:
+    """``Bc_w`` (nc x p) when a velocity controller sees a position-type disturbance, else zeros."""
+    ctrl = setup.ctrl
+    shift = np.zeros((ctrl.nc, setup.plant.p))
+    if setup.position_mode and ctrl.kind == "velocity" and ctrl.measured_disturbances:
+        shift[:, : ctrl.measured_disturbances] = ctrl.Bc[:, ctrl.q:]
+    return shift
+
+
+def realized_rhs(setup: LoopSetup) -> Callable[[float, np.ndarray, SignalFn], np.ndarray]:
+    """Right-hand side of ``[x~; xi~; omega?]`` for the realized controller (module docstring)."""
+    plant, ctrl = setup.plant, setup.ctrl
+    n, nc, xi_shift = plant.n, ctrl.nc, controller_shift(setup)
+
+    def rhs(t: float, y: np.ndarray, signal: SignalFn) -> np.ndarray:
+        omega, w = setup.omega_w(t, y, signal)
+        x = y[:n] + plant.shift @ omega
+        xi = y[n:n + nc] + xi_shift @ omega
+        y_m = measurements(setup, x, omega, w)
+        u = setup.clip(ctrl.Cc @ xi + ctrl.Dc @ y_m)
+        parts = [plant.rhs(x, u, w), ctrl.Ac @ xi + ctrl.Bc @ y_m]
+        return np.concatenate(parts + ([w] if setup.extra() else []))
+
+    return rhs
+
+
+def design_input(ctrl: ControllerData, x: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Commanded input of the design loop: position ``u = c``; velocity ``u = -K [x; z]``, Eq. (39);
+    state ``u = -K x``, Eq. (5)."""
+    if ctrl.kind == "position":
+        return c
+    if ctrl.kind == "velocity":
+        return -ctrl.K @ np.concatenate([x, c], axis=0)
+    return -ctrl.K @ x
+
+
+def design_rhs(setup: LoopSetup) -> Callable[[float, np.ndarray, SignalFn], np.ndarray]:
+    """Right-hand side of ``[x~; c; omega?]`` with ``c = u`` (Eq. (18)) or ``c = z`` (Eq. (37))."""
+    plant, ctrl = setup.plant, setup.ctrl
+    n, nd = plant.n, ctrl.design_states()
+
+    def rhs(t: float, y: np.ndarray, signal: SignalFn) -> np.ndarray:
+        omega, w = setup.omega_w(t, y, signal)
+        x = y[:n] + plant.shift @ omega
+        c = y[n:n + nd]
+        u = design_input(ctrl, x, c)
+        if ctrl.kind == "position":
+            c_dot = -ctrl.K @ np.concatenate([x, c])  # Eq. (18)
+        else:
+            c_dot = -u if ctrl.kind == "velocity" else c  # z' = -u (Fig. 4)
+        parts = [plant.rhs(x, setup.clip(u), w), c_dot]
+        return np.concatenate(parts + ([w] if setup.extra() else []))
+
+    return rhs
+
+
+def open_loop_rhs(setup: LoopSetup) -> Callable[[float, np.ndarray, SignalFn], np.ndarray]:
+    """Right-hand side of ``[x~; omega?]`` with ``u = 0`` (before the controller is switched on)."""
+    plant = setup.plant
+    zero_u = np.zeros(plant.m)
+
+    def rhs(t: float, y: np.ndarray, signal: SignalFn) -> np.ndarray:
+        omega, w = setup.omega_w(t, y, signal)
+        x = y[: plant.n] + plant.shift @ omega
+        return np.concatenate([plant.rhs(x, zero_u, w)] + ([w] if setup.extra() else []))
+
+    return rhs
+
+
+def integrate(rhs, y0: np.ndarray, segments: list[Segment], grid: np.ndarray,
+              include_end: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Integrate segment by segment (jumps fall on boundaries), sampling at the ``grid`` points.
+
+    A grid point on a boundary belongs to the later segment (right limit); the end point of the last
+    segment is sampled only if ``include_end``. Returns ``(samples (dim x T), segment index per sample,
+    final state)``.
+    """
+    y, blocks, owners = np.asarray(y0, dtype=float), [], []
+    for k, seg in enumerate(segments):
+        last = include_end and k == len(segments) - 1
+        inside = (grid >= seg.a) & ((grid <= seg.b) if last else (grid < seg.b))
+        points = grid[inside]
+        t_eval = points if points.size and points[-1] >= seg.b else np.append(points, seg.b)
+        sol = solve_ivp(lambda t, state, s=seg.signal: rhs(t, state, s), (seg.a, seg.b), y,
+                        method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL)
+        if not sol.success:
+            raise SolverError(f"ODE integration failed on [{seg.a:g}, {seg.b:g}] s: {sol.message}",
+                              status="ode-failed")
+        y = sol.y[:, -1]
+        blocks.append(sol.y[:, : points.size])
+        owners.append(np.full(points.size, k))
+    dim = np.asarray(y0).size
+    samples = np.hstack(blocks) if blocks else np.zeros((dim, 0))
+    return samples, np.concatenate(owners) if owners else np.zeros(0, int), y
+
+
+def signal_samples(segments: list[Segment], owners: np.ndarray, times: np.ndarray, p: int) -> np.ndarray:
+    """The disturbance at sampled times, each taken on the segment that owns the sample (p x T)."""
+    out = np.zeros((p, times.size))
+    for k, seg in enumerate(segments):
+        mask = owners == k
+        if mask.any():
+            out[:, mask] = seg.signal(times[mask])
+    return out

@@ -1,0 +1,266 @@
+"""Reading and validating ``design.json`` (schema ``lmifb/design/v1``, ``lmifb/schemas/design-v1.json``).
+
+Equation numbers refer to the paper in ``../shared/paper/``. Validation happens in three passes and every
+problem is reported with its JSON path, never as a traceback:
+
+1. strict JSON: duplicate keys, ``NaN``/``Infinity`` and numbers that overflow (``1e400``) are errors;
+2. the JSON Schema (unknown keys, types, ranges);
+3. meaning: expressions, shapes, the kinematic structure ``d' = S v + E w``, gain shape in audit mode,
+   simulation scenarios.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping
+from functools import lru_cache
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+from ._parametric import (build_parametric, compile_matrix, corner_vertices, parse_parameters,
+                          source_strings)
+from .errors import AssumptionError, DesignFileError
+from .model import MATRICES, PolytopicPlant, plant_from_vertices
+from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
+
+DESIGN_SCHEMA = "lmifb/design/v1"
+MAX_FILE_BYTES = 5_000_000
+
+
+@lru_cache(maxsize=None)
+def schema(kind: str = "design") -> dict[str, Any]:
+    """The published JSON Schema (``design`` or ``result``)."""
+    text = resources.files("lmifb.schemas").joinpath(f"{kind}-v1.json").read_text()
+    return json.loads(text)
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not allowed in JSON (numbers must be finite)")
+
+
+def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {key!r}")
+        out[key] = value
+    return out
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"number {text} overflows a double")
+    return value
+
+
+def parse_json_text(text: str, source: str = "<string>") -> Any:
+    """Strict JSON: duplicate keys, NaN/Infinity and overflowing numbers raise :class:`DesignFileError`."""
+    try:
+        return json.loads(text, object_pairs_hook=_pairs, parse_constant=_reject_constant,
+                          parse_float=_finite_float)
+    except json.JSONDecodeError as exc:
+        raise DesignFileError([("$", f"invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}")],
+                              source) from None
+    except (ValueError, RecursionError) as exc:
+        raise DesignFileError([("$", f"invalid JSON: {exc}")], source) from None
+
+
+def read_json_file(path: str | os.PathLike[str]) -> Any:
+    """Read a JSON file with the strict rules of :func:`parse_json_text`; file errors are reported too."""
+    source = os.fspath(path)
+    if os.path.isdir(source):
+        raise DesignFileError([("$", "is a directory, not a design file")], source)
+    try:
+        with open(source, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise DesignFileError([("$", f"cannot read file: {exc.strerror or exc}")], source) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise DesignFileError([("$", f"file is larger than {MAX_FILE_BYTES} bytes")], source)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise DesignFileError([("$", "file is not UTF-8 text")], source) from None
+    return parse_json_text(text, source)
+
+
+def _json_path(parts: Any) -> str:
+    out = "$"
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else f".{p}"
+    return out
+
+
+def schema_problems(doc: Any) -> list[tuple[str, str]]:
+    """Every JSON Schema violation of ``doc`` as ``(path, message)``, sorted by path."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(schema("design"))
+    problems = []
+    for err in validator.iter_errors(doc):
+        leaf = sorted(err.context, key=lambda e: len(e.absolute_path))[-1] if err.context else err
+        problems.append((_json_path(leaf.absolute_path), _short(leaf)))
+    return sorted(set(problems))
+
+
+def _short(err: Any) -> str:
+    msg = err.message
+    return msg if len(msg) < 200 else msg[:197] + "..."
+
+
+def load_design(source: str | os.PathLike[str] | Mapping[str, Any]) -> DesignSpec:
+    """Validated :class:`DesignSpec` from a path or an already-parsed dict.
+
+    Raises
+    ------
+    DesignFileError
+        with every problem found and its JSON path (malformed JSON, schema, expressions, shapes).
+    AssumptionError
+        when the plant violates the method's structure (kinematics ``d' = S v + E w``).
+    """
+    label = None if isinstance(source, Mapping) else os.fspath(source)
+    doc = dict(source) if isinstance(source, Mapping) else read_json_file(source)
+    if not isinstance(doc, dict):
+        raise DesignFileError([("$", "a design file must be a JSON object")], label)
+    problems = schema_problems(doc)
+    if problems:
+        raise DesignFileError(problems, label)
+    try:
+        return _build_spec(doc)
+    except DesignFileError as exc:
+        raise DesignFileError(exc.problems, label) from None
+    except AssumptionError as exc:
+        raise AssumptionError(f"{label + ': ' if label else ''}{exc}") from None
+
+
+def _build_spec(doc: dict[str, Any]) -> DesignSpec:
+    plant = build_plant(doc["plant"], doc.get("output"))
+    region = Region(**{k: (None if v is None else float(v)) for k, v in (doc.get("region") or {}).items()})
+    problems = region.problems()
+    feedback = Feedback(doc["feedback"])
+    has_hinf_data = plant.p > 0 and plant.ny > 0
+    objective = Objective(doc.get("objective") or ("hinf" if has_hinf_data else "min-gain"))
+    if objective is Objective.HINF and not has_hinf_data:
+        problems.append(("$.objective", "'hinf' needs a disturbance (plant H) and a performance output "
+                                        "(output.C)"))
+    u_max = (doc.get("limits") or {}).get("u_max")
+    if u_max is not None and len(u_max) != plant.m:
+        problems.append(("$.limits.u_max", f"expected {plant.m} values (one per input), got {len(u_max)}"))
+    gain, gain_source = _gain(doc.get("gain"), plant, feedback, problems)
+    sims = tuple(doc.get("simulations") or ())
+    problems += _simulation_problems(list(sims), plant)
+    if problems:
+        raise DesignFileError(problems)
+    return DesignSpec(name=doc["name"], plant=plant, feedback=feedback, region=region,
+                      objective=objective, u_max=None if u_max is None else tuple(map(float, u_max)),
+                      solver=SolverOptions(**(doc.get("solver") or {})), gain=gain,
+                      gain_source=gain_source, simulations=sims, description=doc.get("description", ""))
+
+
+def _gain(raw: Any, plant: PolytopicPlant, feedback: Feedback, problems: list[tuple[str, str]]
+          ) -> tuple[np.ndarray | None, str | None]:
+    if raw is None:
+        return None, None
+    n_aug = plant.n + (0 if feedback is Feedback.STATE else plant.m)
+    K = np.array(raw["K"], dtype=float) if all(isinstance(r, list) for r in raw["K"]) else None
+    if K is None or K.ndim != 2 or K.shape != (plant.m, n_aug):
+        got = "ragged" if K is None or K.ndim != 2 else f"{K.shape[0]}x{K.shape[1]}"
+        problems.append(("$.gain.K", f"expected {plant.m}x{n_aug} for {feedback.value} feedback "
+                                     f"(m x (n + m) in the augmented coordinates, or m x n for state), got {got}"))
+        return None, None
+    return K, raw.get("source")
+
+
+def _simulation_problems(sims: list[Any], plant: PolytopicPlant) -> list[tuple[str, str]]:
+    if not sims:
+        return []
+    from .simulate import validate_scenarios
+
+    names = set(plant.parametric.parameters) if plant.parametric else set()
+    return validate_scenarios(sims, n=plant.n, m=plant.m, p=plant.p, parameter_names=names,
+                              path="$.simulations")
+
+
+def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None) -> PolytopicPlant:
+    """:class:`PolytopicPlant` from the ``plant`` and ``output`` blocks of a design file."""
+    names = dict(raw.get("names") or {})
+    if output and output.get("names") is not None:
+        names["outputs"] = output["names"]
+    if "vertices" in raw:
+        return _vertex_plant(raw, output, names)
+    params, problems = parse_parameters(raw.get("parameters") or {})
+    known = set(params)
+    compiled, sources = {}, {}
+    blocks = {"A": raw.get("A"), "B": raw.get("B"), "H": raw.get("H")}
+    blocks.update({k: (output or {}).get(k) for k in ("C", "D", "G")})
+    for key, value in blocks.items():
+        if value is None:
+            continue
+        where = f"$.plant.{key}" if key in "ABH" else f"$.output.{key}"
+        rows, errs = compile_matrix(value, known, where)
+        problems += errs
+        if rows is not None:
+            compiled[key], sources[key] = rows, source_strings(value)
+    shapes = _shapes(compiled, raw.get("positions"), problems)
+    if problems:
+        raise DesignFileError(problems)
+    form = build_parametric(params, compiled, sources, shapes)
+    verts = [v.as_dict() for v in corner_vertices(form)]
+    return plant_from_vertices(verts, positions=raw.get("positions"), names=names, parametric=form)
+
+
+def _shapes(compiled: dict[str, list[list[Any]]], positions: Any, problems: list[tuple[str, str]]
+            ) -> dict[str, tuple[int, int]]:
+    dims = {k: (len(r), len(r[0]) if r else 0) for k, r in compiled.items()}
+    n = dims.get("A", (0, 0))[0]
+    if n == 0 or dims["A"] != (n, n):
+        problems.append(("$.plant.A", f"must be a non-empty square matrix, got {dims.get('A')}"))
+        return {}
+    if positions is not None and 2 * positions != n:
+        problems.append(("$.plant.positions", f"n = {n} states must equal 2*positions = {2 * positions}"))
+    elif n % 2:
+        problems.append(("$.plant.A", f"a mechanical plant has n = 2q states (q positions, q velocities); "
+                                      f"got odd n = {n}"))
+    m = dims.get("B", (n, 0))[1]
+    p = dims.get("H", (n, 0))[1]
+    ny = dims.get("C", (0, n))[0]
+    want = {"A": (n, n), "B": (n, m), "H": (n, p), "C": (ny, n), "D": (ny, m), "G": (ny, p)}
+    for key, shape in dims.items():
+        if shape != want[key] and not (shape[0] == 0 and want[key][0] == 0):
+            where = f"$.plant.{key}" if key in "ABH" else f"$.output.{key}"
+            problems.append((where, f"expected shape {want[key][0]}x{want[key][1]}, got {shape[0]}x{shape[1]}"))
+    return want
+
+
+def _vertex_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None,
+                  names: dict[str, Any]) -> PolytopicPlant:
+    out = dict(output or {})
+    problems = []
+    for key in ("C", "D", "G"):
+        if key in out:
+            rows, errs = compile_matrix(out[key], set(), f"$.output.{key}")
+            problems += errs
+            out[key] = None if rows is None else [[float(e) if isinstance(e, float) else float(e.evaluate({}))
+                                                  for e in r] for r in rows]
+    if problems:
+        raise DesignFileError(problems)
+    verts = []
+    for v in raw["vertices"]:
+        v = dict(v)
+        for key in ("C", "D", "G"):
+            if v.get(key) is None and out.get(key) is not None:
+                v[key] = out[key]
+        verts.append(v)
+    shapes = {len(v["A"]) for v in verts}
+    if len(shapes) > 1:
+        raise DesignFileError([("$.plant.vertices", f"vertices have different sizes: {sorted(shapes)}")])
+    return plant_from_vertices(verts, positions=raw.get("positions"), names=names)
+
+
+__all__ = ["DESIGN_SCHEMA", "load_design", "parse_json_text", "read_json_file", "schema",
+           "schema_problems", "build_plant", "MATRICES"]

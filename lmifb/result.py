@@ -1,0 +1,141 @@
+"""The designed controller and its ``results.json`` form (schema ``lmifb/result/v1``).
+
+Equation numbers refer to the paper in ``../shared/paper/``. docs/results-format.md is the contract
+with ``proofs_check`` (which reads only the JSON, never these objects).
+"""
+
+from __future__ import annotations
+
+import platform
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .model import MATRICES, PlantVertex, PolytopicPlant
+from .realize import RealizedController
+from .spec import DesignSpec, Feedback
+
+RESULT_SCHEMA = "lmifb/result/v1"
+
+
+@dataclass(frozen=True)
+class SolverReport:
+    name: str
+    version: str
+    status: str
+    solve_time_s: float
+    setup_time_s: float
+    total_time_s: float
+    objective_value: float | None
+    self_check_max_eig: float | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def _m(a: np.ndarray | None) -> list[list[float]] | None:
+    return None if a is None else np.asarray(a, dtype=float).tolist()
+
+
+def _vertex_json(v: PlantVertex) -> dict[str, list[list[float]]]:
+    return {k: np.asarray(getattr(v, k), dtype=float).tolist() for k in MATRICES}
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """A designed (or audited) controller with everything needed to check it."""
+
+    spec: DesignSpec
+    augmented: tuple[PlantVertex, ...]
+    K: np.ndarray
+    K1: np.ndarray | None
+    K2: np.ndarray | None
+    K3: np.ndarray | None
+    X: np.ndarray | None
+    M: np.ndarray | None
+    mu: float | None
+    epsilon: float | None
+    families: tuple[str, ...]
+    controller: RealizedController
+    solver: SolverReport | None
+    scaling: tuple[float, ...] | None
+
+    @property
+    def gamma(self) -> float | None:
+        """Guaranteed H-inf cost ``sqrt(mu)`` of Theorem 1 (None without the H-inf objective)."""
+        return None if self.mu is None else float(np.sqrt(self.mu))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Design) and self.to_json() == other.to_json()
+
+    def __hash__(self) -> int:  # pragma: no cover - frozen objects with arrays are not hashed
+        return id(self)
+
+    def closed_loop(self, vertex: int) -> tuple[Any, Any]:
+        """python-control systems ``w -> y`` of the design loop and of the realized loop at ``vertex``."""
+        from ._loops import design_loop, realized_loop
+
+        return design_loop(self, vertex), realized_loop(self, vertex)
+
+    def to_json(self) -> dict[str, Any]:
+        """results.json (without ``certificate`` and ``simulations``, which the CLI adds)."""
+        from .augment import augmented_state_names
+
+        plant, spec = self.spec.plant, self.spec
+        return {
+            "schema": RESULT_SCHEMA, "name": spec.name, "design": spec.to_json(),
+            "plant": plant_to_json(plant),
+            "augmented": {"kind": spec.feedback.value, "n": spec.n_aug,
+                          "state_names": list(augmented_state_names(plant, spec.feedback)),
+                          "vertices": [_vertex_json(v) for v in self.augmented]},
+            "gain": {"K": _m(self.K), "K1": _m(self.K1), "K2": _m(self.K2), "K3": _m(self.K3),
+                     "source": "audit" if spec.mode == "audit" else "synthesized"},
+            "lmi": None if self.X is None else {
+                "X": _m(self.X), "M": _m(self.M), "mu": self.mu, "gamma": self.gamma,
+                "epsilon": self.epsilon, "families": list(self.families),
+                "scaling": {"state_scale": list(self.scaling or ())}},
+            "controller": self.controller.to_json(),
+            "solver": None if self.solver is None else self.solver.to_json(),
+            "certificate": None, "simulations": None, "versions": versions()}
+
+    @classmethod
+    def from_json(cls, doc: dict[str, Any]) -> Design:
+        """Rebuild a :class:`Design` from results.json (inverse of :meth:`to_json`)."""
+        from ._from_json import design_from_json
+
+        return design_from_json(doc)
+
+
+def plant_to_json(plant: PolytopicPlant) -> dict[str, Any]:
+    """The ``plant`` block of results.json."""
+    par = plant.parametric
+    return {
+        "n": plant.n, "q": plant.q, "m": plant.m, "p": plant.p, "ny": plant.ny,
+        "names": {"states": list(plant.state_names), "inputs": list(plant.input_names),
+                  "disturbances": list(plant.disturbance_names), "outputs": list(plant.output_names)},
+        "vertices": [_vertex_json(v) for v in plant.vertices],
+        "S": plant.S.tolist(), "E": np.asarray(plant.E).tolist(), "canonical": plant.canonical,
+        "parametric": None if par is None else {
+            "parameters": {k: ({"value": lo} if lo == hi else {"min": lo, "max": hi})
+                           for k, (lo, hi) in par.parameters.items()},
+            "interval_parameters": list(par.interval_names),
+            "vertex_parameters": par.corners(),
+            "expressions": {k: par.sources[k] for k in par.sources},
+            "affine": dict(par.affine)}}
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages that produced the result (no heavy import)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for pkg in ("lmifb", "numpy", "scipy", "cvxpy", "clarabel", "control"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+__all__ = ["Design", "Feedback", "RESULT_SCHEMA", "SolverReport", "plant_to_json", "versions"]

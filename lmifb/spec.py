@@ -1,0 +1,106 @@
+"""What to design: feedback structure, pole region S(alpha, r, theta), objective, limits, solver.
+
+Equation numbers refer to the paper in ``../shared/paper/``. The region is Eq. (13); the objectives are
+Theorem 1 (``hinf``: minimize mu = gamma**2 of LMI (12)), the region alone with a bound on the gain
+(``min-gain``), or pure feasibility (``feasible``).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .model import PolytopicPlant
+
+
+class Feedback(enum.Enum):
+    """Which signals the implemented controller measures."""
+
+    POSITION = "position"   # Eqs. (17)-(34): positions only, design on (A_tp, B_tp)
+    VELOCITY = "velocity"   # Eqs. (35)-(41): velocities only, design on (A_tv, B_tv)
+    STATE = "state"         # Eq. (5): full state, the baseline
+
+
+class Objective(enum.Enum):
+    HINF = "hinf"
+    MIN_GAIN = "min-gain"
+    FEASIBLE = "feasible"
+
+
+@dataclass(frozen=True)
+class Region:
+    """S(alpha, r, theta) of Eq. (13); ``None`` leaves that constraint out."""
+
+    alpha: float | None = None
+    radius: float | None = None
+    theta_deg: float | None = None
+
+    def problems(self, path: str = "$.region") -> list[tuple[str, str]]:
+        """Every inconsistency of the region (also checked by the JSON Schema for files)."""
+        out = []
+        if self.alpha is not None and not (math.isfinite(self.alpha) and self.alpha >= 0):
+            out.append((f"{path}.alpha", f"must be >= 0, got {self.alpha}"))
+        if self.radius is not None and not (math.isfinite(self.radius) and self.radius > 0):
+            out.append((f"{path}.radius", f"must be > 0, got {self.radius}"))
+        if self.theta_deg is not None and not (0 < self.theta_deg < 90):
+            out.append((f"{path}.theta_deg", f"must be in (0, 90) degrees, got {self.theta_deg}"))
+        if self.alpha is not None and self.radius is not None and self.alpha >= self.radius:
+            out.append((path, f"empty region: the half-plane Re(s) < -{self.alpha} does not meet "
+                              f"the disk |s| < {self.radius} (need alpha < radius)"))
+        return out
+
+    def families(self) -> list[str]:
+        return [name for name, value in (("alpha", self.alpha), ("radius", self.radius),
+                                         ("theta", self.theta_deg)) if value is not None]
+
+    def to_json(self) -> dict[str, float | None]:
+        return {"alpha": self.alpha, "radius": self.radius, "theta_deg": self.theta_deg}
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    name: str = "CLARABEL"
+    epsilon: float = 1e-6          # relative strictness margin of every LMI (scaled problem)
+    timeout_s: float | None = None
+    scaling: bool = True
+
+    def to_json(self) -> dict[str, Any]:
+        return {"name": self.name, "epsilon": self.epsilon, "timeout_s": self.timeout_s,
+                "scaling": self.scaling}
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSpec:
+    """A validated design problem (what ``design.json`` describes)."""
+
+    name: str
+    plant: PolytopicPlant
+    feedback: Feedback
+    region: Region = Region()
+    objective: Objective = Objective.MIN_GAIN
+    u_max: tuple[float, ...] | None = None
+    solver: SolverOptions = SolverOptions()
+    gain: np.ndarray | None = None      # audit mode: K_tp / K_tv / K given by the user
+    gain_source: str | None = None
+    simulations: tuple[dict[str, Any], ...] = field(default_factory=tuple)
+    description: str = ""
+
+    @property
+    def mode(self) -> str:
+        return "audit" if self.gain is not None else "synthesis"
+
+    @property
+    def n_aug(self) -> int:
+        return self.plant.n + (0 if self.feedback is Feedback.STATE else self.plant.m)
+
+    def to_json(self) -> dict[str, Any]:
+        """The normalized ``design`` block of results.json."""
+        return {"feedback": self.feedback.value, "objective": self.objective.value,
+                "region": self.region.to_json(), "mode": self.mode,
+                "limits": None if self.u_max is None else {"u_max": list(self.u_max)},
+                "solver": self.solver.to_json(), "description": self.description,
+                "gain_source": self.gain_source, "scenarios": list(self.simulations)}

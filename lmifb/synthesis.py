@@ -1,0 +1,208 @@
+"""Synthesis: design.json -> LMIs of Theorems 1-2 on the augmented system -> gain -> realization.
+
+Equation numbers refer to the paper in ``../shared/paper/``. The pipeline, each step a function:
+
+1. :func:`lmifb._controllability.check_preconditions` — PBH controllability, ``det(A_i) != 0`` for
+   velocity feedback (Theorem 4, Remark 3);
+2. :func:`lmifb.augment.augment` — ``(A_tp, B_tp)`` Eqs. (19)-(20) or ``(A_tv, B_tv)`` Eqs. (37)-(38);
+3. :class:`lmifb._problem.LmiProblem` — LMIs (12), (14)-(16) with explicit strictness margins;
+4. :func:`_self_check` — the solver's "optimal" is not trusted: every LMI is re-evaluated at the
+   returned point; a violated LMI is a :class:`SolverError`, never a success;
+5. :func:`lmifb.realize.realize` — position-only / velocity-only controller.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ._controllability import check_preconditions
+from ._problem import LmiProblem, RawSolution
+from .augment import augment
+from .errors import InfeasibleError, SolverError
+from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
+from .model import PlantVertex
+from .realize import realize, split_gain
+from .result import Design, SolverReport
+from .spec import DesignSpec, Objective, Region
+
+_INFEASIBLE = {"infeasible", "infeasible_inaccurate"}
+
+
+def lmi_families(spec: DesignSpec) -> list[str]:
+    """LMI families to impose: ``hinf`` for the H-inf objective, then the region's."""
+    fam = ["hinf"] if spec.objective is Objective.HINF else []
+    return fam + spec.region.families()
+
+
+def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float | None = None,
+               problem: LmiProblem | None = None) -> Design:
+    """Design the robust controller described by ``spec`` (synthesis mode).
+
+    Raises
+    ------
+    AssumptionError
+        uncontrollable vertex, ``det(A_i) = 0`` for velocity feedback, singular ``K3``.
+    InfeasibleError
+        the LMIs are infeasible; ``culprit`` names the region constraint whose removal helps.
+    SolverError
+        the solver failed, was inaccurate, timed out, or returned a point violating the LMIs.
+    """
+    t0 = time.perf_counter()
+    check_preconditions(spec.plant, spec.feedback)
+    design_vertices = augment(spec.plant, spec.feedback)
+    families = lmi_families(spec)
+    if not families:
+        raise InfeasibleError("nothing to design: objective has no H-inf data and the region is empty; "
+                              "give region.alpha (0 for plain stability), radius or theta_deg",
+                              culprit="region")
+    name = solver or spec.solver.name
+    timeout = timeout_s or spec.solver.timeout_s
+    if problem is None:
+        problem, raw = _solve_rescaled(spec, design_vertices, families, name, timeout)
+    else:
+        raw = problem.solve(spec.region, name, timeout)
+    _raise_for_status(raw, spec, design_vertices, families, name)
+    worst = _self_check(design_vertices, families, spec.region, raw)
+    K = np.linalg.solve(raw.X, raw.M.T).T                          # K = M X^-1 (X symmetric)
+    K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
+    report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
+                          solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
+                          total_time_s=time.perf_counter() - t0, objective_value=raw.objective_value,
+                          self_check_max_eig=worst)
+    return Design(spec=spec, augmented=design_vertices, K=K, K1=K1, K2=K2, K3=K3, X=raw.X, M=raw.M,
+                  mu=raw.mu, epsilon=spec.solver.epsilon, families=tuple(families),
+                  controller=realize(K, spec.plant, spec.feedback), solver=report,
+                  scaling=tuple(float(x) for x in problem.t))
+
+
+def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
+                    solver: str, timeout: float | None) -> tuple[LmiProblem, RawSolution]:
+    """Solve in balanced coordinates, then again (with centring) in coordinates where the first
+    ``X_hat`` has a unit diagonal: balancing the data cannot see the directions in which the Lyapunov
+    matrix must be large (for the suspension the augmented force state, ``X_uu ~ 1e6``), and a solve in
+    such coordinates ends 'optimal' far from the optimum. If the second solve fails, the first stands."""
+    eps, scaling = spec.solver.epsilon, spec.solver.scaling
+    first = LmiProblem(vertices, spec.objective, families, eps, scaling)
+    raw = first.solve(spec.region, solver, timeout, backoff=0.0 if scaling else 0.01)
+    if not scaling or raw.status != "optimal" or first.X.value is None:
+        return first, raw
+    d = np.sqrt(np.clip(np.diag(first.X.value), 1e-12, None)) * first.t
+    t = d / np.exp(np.mean(np.log(d)))
+    second = LmiProblem(vertices, spec.objective, families, eps, scaling, t=np.clip(t, 1e-8, 1e8))
+    raw2 = second.solve(spec.region, solver, timeout)
+    second.build_time_s += first.build_time_s
+    if raw2.status != "optimal":
+        return first, raw
+    return second, RawSolution(raw2.status, raw2.X, raw2.M, raw2.mu, raw2.objective_value,
+                               raw.solve_time_s + raw2.solve_time_s, raw.setup_time_s + raw2.setup_time_s,
+                               solver)
+
+
+def audit(spec: DesignSpec) -> Design:
+    """Audit mode: take the user's gain (``spec.gain``, augmented coordinates) without synthesis."""
+    if spec.gain is None:
+        raise ValueError("audit() needs spec.gain (design.json 'gain': {'K': ...})")
+    K = np.array(spec.gain, dtype=float)
+    K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
+    return Design(spec=spec, augmented=augment(spec.plant, spec.feedback), K=K, K1=K1, K2=K2, K3=K3,
+                  X=None, M=None, mu=None, epsilon=None, families=tuple(lmi_families(spec)),
+                  controller=realize(K, spec.plant, spec.feedback), solver=None, scaling=None)
+
+
+def _raise_for_status(raw: RawSolution, spec: DesignSpec, vertices: tuple[PlantVertex, ...],
+                      families: list[str], solver: str) -> None:
+    if raw.status in _INFEASIBLE:
+        culprit = _diagnose(spec, vertices, families, solver)
+        hint = f"; removing '{culprit}' makes it feasible" if culprit else ""
+        raise InfeasibleError(f"the LMIs of Theorems 1-2 are infeasible ({solver}: {raw.status}) for "
+                              f"region {spec.region.to_json()}{hint}", culprit=culprit, status=raw.status)
+    if raw.status != "optimal" or raw.X is None:
+        detail = raw.status
+        if raw.status.startswith("solver_error") and any(f in families for f in ("alpha", "radius", "theta")):
+            culprit = _diagnose(spec, vertices, families, solver)
+            if culprit:
+                raise InfeasibleError(f"{solver} failed ({raw.status}); without '{culprit}' the problem "
+                                      f"solves, so the region is most likely infeasible "
+                                      f"(numerical failure, not an infeasibility certificate)",
+                                      culprit=culprit, status=raw.status)
+        raise SolverError(f"{solver} did not return a usable optimum (status: {detail}); the design is "
+                          f"inconclusive, not certified", status=raw.status)
+
+
+def _diagnose(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
+              solver: str) -> str | None:
+    """Re-solve without theta, radius, alpha in turn; the first removal that helps is the culprit."""
+    for fam in ("theta", "radius", "alpha"):
+        if fam not in families:
+            continue
+        fewer = [f for f in families if f != fam]
+        if not fewer:
+            return fam
+        region = replace(spec.region, **{"theta_deg" if fam == "theta" else fam: None})
+        try:
+            raw = LmiProblem(vertices, spec.objective, fewer, spec.solver.epsilon,
+                             spec.solver.scaling).solve(region, solver)
+        except Exception:  # noqa: BLE001 - diagnosis must never mask the original failure
+            continue
+        if raw.status == "optimal":
+            return fam
+    return None
+
+
+def lmi_matrices(v: PlantVertex, families: list[str] | tuple[str, ...], region: Region,
+                 X: np.ndarray, M: np.ndarray, mu: float | None) -> dict[str, np.ndarray]:
+    """The numeric LMI matrices of Theorems 1-2 at one design vertex (for self-check and reports)."""
+    out = {}
+    if "hinf" in families:
+        out["hinf"] = np.block(hinf_blocks(v.A, v.B, v.H, v.C, v.D, v.G, X, M, mu))
+    if "alpha" in families:
+        out["alpha"] = np.block(alpha_blocks(v.A, v.B, X, M, region.alpha))
+    if "radius" in families:
+        out["radius"] = np.block(radius_blocks(v.A, v.B, X, M, region.radius))
+    if "theta" in families:
+        t = np.deg2rad(region.theta_deg)
+        out["theta"] = np.block(theta_blocks(v.A, v.B, X, M, np.sin(t), np.cos(t)))
+    return out
+
+
+def jacobi_scaled(L: np.ndarray) -> np.ndarray:
+    """``D L D`` with ``D = diag(2^k)`` closest to ``|L_ii|^{-1/2}``: a congruence (definiteness is
+    unchanged) that is exact in floating point, and makes eigenvalue margins independent of units."""
+    d = np.sqrt(np.abs(np.diag(L)))
+    k = np.round(-np.log2(np.where(d > 0, d, 1.0)))
+    D = np.exp2(k)
+    return L * D[:, None] * D[None, :]
+
+
+def _self_check(vertices: tuple[PlantVertex, ...], families: list[str], region: Region,
+                raw: RawSolution) -> float:
+    """Largest relative eigenvalue over all (Jacobi-scaled) LMIs; raise SolverError if any LMI is not
+    negative definite. The solver's 'optimal' is a claim; this is the first check of it."""
+    worst = -np.inf
+    lam_x = np.linalg.eigvalsh(raw.X)
+    if lam_x[0] <= 0:
+        raise SolverError(f"solver returned '{raw.status}' but X is not positive definite "
+                          f"(min eigenvalue {lam_x[0]:.3g})", status=raw.status)
+    for i, v in enumerate(vertices):
+        for fam, L in lmi_matrices(v, families, region, raw.X, raw.M, raw.mu).items():
+            S = jacobi_scaled(0.5 * (L + L.T))
+            top = np.linalg.eigvalsh(S)[-1] / max(np.linalg.norm(S, 2), 1e-300)
+            worst = max(worst, top)
+            if top >= 0:
+                raise SolverError(f"solver returned '{raw.status}' but LMI '{fam}' at vertex {i + 1} is "
+                                  f"violated (relative max eigenvalue {top:.3g}); not certified",
+                                  status=raw.status)
+    return float(worst)
+
+
+def _solver_version(name: str) -> str:
+    try:
+        from importlib.metadata import version
+
+        return version({"CLARABEL": "clarabel", "SCS": "scs", "CVXOPT": "cvxopt",
+                        "MOSEK": "mosek"}.get(name, name.lower()))
+    except Exception:  # noqa: BLE001
+        return "unknown"
