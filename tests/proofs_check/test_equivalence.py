@@ -1,0 +1,120 @@
+"""Tests of proofs_check.equivalence (change of variables of Eqs. (28)-(34) and Fig. 5 of the paper)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _fixtures import augment, controller, make_result, modified, quarter_car, spring_chain
+from hypothesis import assume, given
+from hypothesis import strategies as st
+from strategies import SEEDS, mechanical_plants
+
+from proofs_check._check import Status
+from proofs_check._data import parse_result
+from proofs_check.equivalence import check_equivalence, check_gain_blocks, realized_loop
+
+
+def _by_id(checks):
+    return {c.id: c for c in checks}
+
+
+@pytest.fixture(scope="module", params=[("position", "qc"), ("velocity", "qc"), ("state", "qc"),
+                                        ("position", "chain"), ("velocity", "chain")])
+def design(request):
+    kind, plant = request.param
+    if plant == "qc":
+        vertices = [quarter_car(ms) for ms in (1.5, 2.5)]
+    else:
+        vertices = [spring_chain([ms, 1.0]) for ms in (1.0, 2.0)]
+    return make_result(vertices, kind, alpha=0.5, radius=40.0)
+
+
+def test_design_is_equivalent(design):
+    checks = check_equivalence(parse_result(design)) + check_gain_blocks(parse_result(design))
+    assert all(c.passed for c in checks), [(c.id, c.margin) for c in checks if not c.passed]
+    ids = {c.id for c in checks}
+    assert {"equivalence.controller", "equivalence.similarity.v2", "equivalence.tf.v1",
+            "equivalence.trajectory.v1"} <= ids
+
+
+def test_realized_eigenvalues_match_design(design):
+    data = parse_result(design)
+    v0 = {f: getattr(data.vertices[0], f) for f in "ABHCDG"}
+    K = np.array(design["gain"]["K"])
+    c, _ = controller(data.feedback, K, data.S, data.E, data.q, data.n)  # the fixture's formulas
+    A_r = realized_loop(data, data.vertices[0], c)[0]
+    A, B = augment(data.feedback, v0)[:2]
+    expected = np.sort_complex(np.linalg.eigvals(A - B @ K))
+    got = np.linalg.eigvals(A_r)
+    extra = len(got) - len(expected)  # omega integrators (eigenvalue 0)
+    got = np.sort_complex(got[np.argsort(np.abs(got))[extra:]])
+    assert np.allclose(got, expected, rtol=1e-7, atol=1e-8)
+
+
+def test_corrupted_controller_fails(design):
+    if design["design"]["feedback"] == "state":
+        bad = modified(design, ["controller", "Dc", 0, 0], design["controller"]["Dc"][0][0] * 1.01 + 0.1)
+    else:
+        bad = modified(design, ["controller", "Bc", 0, 0], design["controller"]["Bc"][0][0] + 0.1)
+    checks = _by_id(check_equivalence(parse_result(bad)))
+    assert checks["equivalence.controller"].status is Status.FAIL
+    assert checks["equivalence.similarity.v1"].status is Status.FAIL
+    assert checks["equivalence.tf.v1"].status is Status.FAIL
+    assert checks["equivalence.trajectory.v1"].status is Status.FAIL
+
+
+def test_wrong_shape_controller_fails(design):
+    bad = modified(design, ["controller", "Dc"], [[1.0]])
+    assert _by_id(check_equivalence(parse_result(bad)))["equivalence.realization"].status is Status.FAIL
+
+
+def test_unstable_gain_initialization_fails_but_similarity_holds():
+    vertices = [quarter_car(ms) for ms in (1.5, 2.5)]
+    K = np.array([[1.0, -2.0, 0.5, 3.0, -0.7]])  # an arbitrary gain
+    A = np.block([[vertices[0]["A"], vertices[0]["B"]], [np.zeros((1, 5))]])
+    B = np.vstack([np.zeros((4, 1)), np.eye(1)])
+    assert np.max(np.linalg.eigvals(A - B @ K).real) > 0  # independent: the loop is unstable
+    checks = _by_id(check_equivalence(parse_result(make_result(vertices, "position", K=K))))
+    assert checks["equivalence.initialization"].status is Status.FAIL
+    assert all(checks[k].passed for k in ("equivalence.controller", "equivalence.similarity.v1",
+                                          "equivalence.tf.v2", "equivalence.trajectory.v1"))
+
+
+def test_velocity_with_singular_k3_has_no_realization():
+    vertices = [quarter_car(1.5)]
+    K = np.array([[1.0, 2.0, 0.5, 0.3, 0.0]])
+    doc = make_result(vertices, "velocity", K=np.array([[1.0, 2.0, 0.5, 0.3, -1.0]]))
+    doc = modified(doc, ["gain", "K"], K.tolist())
+    checks = _by_id(check_equivalence(parse_result(doc)))
+    assert checks["equivalence.realization"].status is Status.FAIL
+    assert "singular" in checks["equivalence.realization"].evidence["reason"]
+
+
+def _random_doc(plant, kind, seed):
+    rng = np.random.default_rng(seed)
+    q, m, p = plant["q"], plant["m"], plant["p"]
+    n = 2 * q
+    v = {"A": plant["A"], "B": plant["B"], "H": plant["H"], "C": rng.standard_normal((1, n)),
+         "D": rng.standard_normal((1, m)), "G": rng.standard_normal((1, p)), "S": plant["S"], "E": plant["E"]}
+    K = rng.uniform(-10, 10, (m, n + m))
+    if kind == "velocity":
+        assume(np.linalg.cond(K[:, n:]) < 1e6)
+    return make_result([v], kind, K=K)
+
+
+@given(mechanical_plants(q_max=4, m_max=2), st.sampled_from(["position", "velocity"]), SEEDS)
+def test_realized_loop_similar_for_arbitrary_gains(plant, kind, seed):
+    doc = _random_doc(plant, kind, seed)
+    checks = _by_id(check_equivalence(parse_result(doc)))
+    for cid in ("equivalence.controller", "equivalence.similarity.v1", "equivalence.tf.v1"):
+        assert checks[cid].passed, (cid, checks[cid].evidence)
+
+
+@given(mechanical_plants(q_max=3, m_max=2, canonical=False), SEEDS)
+def test_corruption_detected_for_arbitrary_gains(plant, seed):
+    doc = _random_doc(plant, "position", seed)
+    Ac = np.array(doc["controller"]["Ac"])
+    bad = modified(doc, ["controller", "Ac"], (Ac + 1e-6 * (1 + np.abs(Ac).max())).tolist())
+    checks = _by_id(check_equivalence(parse_result(bad)))
+    assert checks["equivalence.controller"].status is Status.FAIL
+    assert checks["equivalence.similarity.v1"].status is Status.FAIL

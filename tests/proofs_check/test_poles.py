@@ -1,0 +1,91 @@
+"""Tests of proofs_check.poles (region S(alpha, r, theta) of Eq. (13) of the paper)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from _fixtures import make_result, modified, quarter_car, quarter_car_parametric
+
+from proofs_check._check import Status
+from proofs_check._data import Region, parse_result
+from proofs_check.poles import (
+    check_hinf_grid,
+    check_poles,
+    check_poles_box,
+    check_poles_grid,
+    eig_margins,
+    region_margin,
+    simplex_grid,
+)
+
+
+@pytest.fixture(scope="module")
+def design():
+    vertices = [quarter_car(ms) for ms in (1.5, 2.5)]
+    return make_result(vertices, "position", alpha=1.0, radius=40.0, theta=60.0, hinf=True,
+                       parametric=quarter_car_parametric())
+
+
+def _by_id(checks):
+    return {c.id: c for c in checks}
+
+
+def test_region_margin_closed_forms():
+    assert region_margin(np.array([-3.0 + 0j]), Region(1.0, None, None))[0] == pytest.approx(2.0)
+    assert region_margin(np.array([-3.0 + 0j]), Region(1.0, 2.5, None))[0] == pytest.approx(-0.5)
+    s = np.array([-1.0 + 1.0j])  # angle 45 deg from the negative real axis, |s| = sqrt 2
+    assert region_margin(s, Region(None, None, 60.0))[0] == pytest.approx(math.sqrt(2) * math.sin(math.radians(15)))
+    assert region_margin(s, Region(None, None, 30.0))[0] == pytest.approx(-math.sqrt(2) * math.sin(math.radians(15)))
+    assert region_margin(np.array([0.5 + 0j]), Region(None, None, None))[0] == pytest.approx(-0.5)
+
+
+def test_simplex_grid_properties():
+    for N in (1, 2, 3, 4):
+        beta = simplex_grid(N, 500)
+        assert np.allclose(beta.sum(axis=1), 1) and (beta >= 0).all()
+        for i in range(N):
+            assert np.any(np.all(beta == np.eye(N)[i], axis=1))
+        assert len(beta) <= 500 or N == 1
+
+
+def test_design_poles_pass(design):
+    data = parse_result(design)
+    checks = check_poles(data) + check_poles_grid(data, 2000) + check_poles_box(data)
+    assert all(c.passed for c in checks), [c.id for c in checks if not c.passed]
+    box = _by_id(checks)["poles-box"]
+    assert box.evidence["box_leaves_polytope"] is True and "Ms" in box.evidence["worst_parameters"]
+
+
+def test_pole_leaving_region_fails(design):
+    data = parse_result(design)
+    abscissa = max(c.evidence["spectral_abscissa"] for c in check_poles(data))
+    # independent expectation: numpy eigenvalues of A_tp - B_tp K at vertex 1
+    bad = modified(design, ["design", "region", "alpha"], -abscissa + 0.05)
+    checks = check_poles(parse_result(bad)) + check_poles_grid(parse_result(bad), 200)
+    assert any(c.status is Status.FAIL for c in checks)
+    assert _by_id(checks)["poles-grid"].status is Status.FAIL
+
+
+def test_box_consistency_detects_wrong_expression(design):
+    bad = modified(design, ["plant", "parametric", "expressions", "B", 2, 0], "2/Ms")
+    assert _by_id(check_poles_box(parse_result(bad)))["consistency.parametric"].status is Status.FAIL
+
+
+def test_box_family_fails_when_box_leaves_the_region(design):
+    wide = modified(design, ["plant", "parametric", "parameters", "Ms"], {"min": 1.5, "max": 2000.0})
+    assert _by_id(check_poles_box(parse_result(wide)))["poles-box"].status is Status.FAIL
+
+
+def test_defective_loop_on_boundary_is_not_a_pass():
+    J = np.array([[[-1.0, 1.0], [1e-20, -1.0]]])
+    _, margins, tols = eig_margins(J + np.array([[[0, 0], [0, 0.0]]]), Region(1.0 - 1e-9, None, None))
+    assert abs(margins[0]) <= tols[0]
+
+
+def test_hinf_grid(design):
+    data = parse_result(design)
+    assert all(c.passed for c in check_hinf_grid(data))
+    low = modified(design, ["lmi", "gamma"], 0.5 * design["lmi"]["gamma"] / 1.5)
+    assert any(c.status is Status.FAIL for c in check_hinf_grid(parse_result(low)))
