@@ -41,7 +41,31 @@ def _defaults(scenario: Mapping[str, Any], e_nonzero: bool) -> dict[str, Any]:
     return full
 
 
+_REQUIRED = {"plant": ("n", "q", "m", "p", "S", "E", "vertices"), "gain": ("K",),
+             "controller": ("kind", "Ac", "Bc", "Cc", "Dc")}
+_KINDS = ("position", "velocity", "state")
+
+
+def _require(result: Any) -> None:
+    """What the simulation reads from the results document must be there."""
+    if not isinstance(result, Mapping):
+        raise DesignFileError([("$", "the results document must be an object")])
+    problems = []
+    for block, keys in _REQUIRED.items():
+        section = result.get(block)
+        if not isinstance(section, Mapping):
+            problems.append((f"$.{block}", "required by the simulation"))
+            continue
+        problems += [(f"$.{block}.{key}", "required by the simulation") for key in keys if key not in section]
+    kind = (result.get("controller") or {}).get("kind")
+    if "kind" in (result.get("controller") or {}) and kind not in _KINDS:
+        problems.append(("$.controller.kind", f"must be one of {', '.join(_KINDS)}, got {kind!r}"))
+    if problems:
+        raise DesignFileError(problems)
+
+
 def _check(result: Mapping[str, Any], scenario: Any, path: str) -> None:
+    _require(result)
     plant = result["plant"]
     names = list((plant.get("parametric") or {}).get("parameters", {}))
     problems = validate_scenarios([scenario], n=plant["n"], m=plant["m"], p=plant["p"],
@@ -114,10 +138,14 @@ def _closed_loop(setup, rule, y_open_end, segments, grid):
             "x_design": x_design, "u_design": u_design, "xi0": xi0}
 
 
-def _open_loop(setup, segments, grid, x0):
-    """Plant alone with ``u = 0`` on ``[0, t_on)``; returns samples and the state at ``t_on``."""
+def _open_loop(setup, segments, grid, x0, first):
+    """Plant alone with ``u = 0`` on ``[0, t_on)``; returns samples and the state at ``t_on``.
+
+    ``first`` is the very first segment of the run: it fixes ``omega(0)`` for ``x~(0) = x(0) - H omega(0)``
+    even when the controller is on from the start (no open-loop segments).
+    """
     p = setup.plant.p
-    omega0 = segments[0].signal(0.0) if segments else np.zeros(p)
+    omega0 = first.signal(first.a)
     y0 = np.concatenate([x0 - setup.plant.shift @ omega0] if setup.position_mode else [x0, np.zeros(p)])
     if not segments:
         return None, y0
@@ -161,7 +189,7 @@ def _run(scenario, setup, point, grid, limits) -> dict[str, Any]:
     signal = Signal.from_json(scenario["disturbance"], setup.plant.p)
     segments = _segments(signal, duration, start)
     x0 = np.asarray(scenario["initial_state"], dtype=float)
-    open_part, y_on = _open_loop(setup, [s for s in segments if s.b <= start], grid, x0)
+    open_part, y_on = _open_loop(setup, [s for s in segments if s.b <= start], grid, x0, segments[0])
     closed = _closed_loop(setup, scenario["initialization"], y_on,
                           [s for s in segments if s.a >= start], grid)
     data = _join(setup, open_part, closed)
