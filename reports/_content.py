@@ -1,0 +1,218 @@
+"""What the report says: a plain view model built from a results document.
+
+Both renderers (:mod:`reports._html`, :mod:`reports._pdf`) draw the same view model, so the HTML and
+the PDF cannot drift apart. The document format is ``docs/results-format.md``; equation numbers refer
+to the paper in ``../shared/paper/``. Nothing here verifies: statuses, margins and the verdict are
+copied from the certificate written by ``proofs_check``.
+"""
+
+from __future__ import annotations
+
+import datetime
+from typing import Any
+
+from reports import _matrices
+from reports._format import evidence_summary, number, scientific
+
+_VERDICTS = {
+    "certified": ("CERTIFIED", "Every check passed: the properties listed below are proved over the "
+                  "stated set, within the stated numerical tolerances."),
+    "not-certified": ("NOT CERTIFIED", "At least one check failed: the design does not have every "
+                      "claimed property. The failing checks are listed first."),
+    "inconclusive": ("INCONCLUSIVE", "No check failed, but at least one could not be decided "
+                     "within its numerical tolerance: the claims are neither proved nor refuted."),
+    None: ("NOT CHECKED", "This document carries no certificate: proofs_check has not examined it."),
+}
+_FEEDBACK = {
+    "position": "position-only feedback (Section III, Eqs. (18)–(34))",
+    "velocity": "velocity-only feedback (Section IV, Eqs. (35)–(41))",
+    "state": "full state feedback u = −Kx (baseline, Eq. (5))",
+}
+_OBJECTIVE = {
+    "hinf": "robust H∞ guaranteed cost: minimize μ = γ² (Theorem 1, LMI (12))",
+    "min-gain": "smallest feedback gain meeting the constraints",
+    "feasible": "feasibility: any gain meeting the constraints",
+}
+#: Families in reading order, with a sentence for a reader who has never seen the tool.
+FAMILIES = {
+    "controllability": "(A, B) and the augmented pair are controllable at every vertex (Theorems 3, 4).",
+    "theorems": "Assumptions of the theorems hold (kinematic structure d′ = S v + E w; det A ≠ 0 "
+                "for velocity feedback, Remark 3).",
+    "lmi": "The LMIs of Theorems 1–2 hold at every vertex with the reported X and M.",
+    "lmi-exact": "The same LMIs re-checked with rigorous (exact or interval) arithmetic.",
+    "poles": "Closed-loop eigenvalues at every vertex lie inside S(α, r, θ).",
+    "poles-grid": "Closed-loop eigenvalues on a grid of the simplex (sampled evidence).",
+    "poles-box": "Closed-loop eigenvalues on a grid of the physical parameter box (sampled evidence).",
+    "hinf": "H∞ norm of w → y at every vertex is below γ.",
+    "hinf-grid": "H∞ norm of w → y on a grid of the simplex (sampled evidence).",
+    "equivalence": "The realized controller reproduces the design closed loop exactly (similarity T).",
+    "lyapunov": "Audit mode: a common Lyapunov matrix exists for the given gain.",
+}
+SAMPLED_FAMILIES = ("poles-grid", "poles-box", "hinf-grid")
+
+
+def build(result: dict[str, Any]) -> dict[str, Any]:
+    """The full view model of one report.
+
+    Parameters
+    ----------
+    result : dict
+        A results document (``docs/results-format.md``), certificate included or null.
+
+    Returns
+    -------
+    dict
+        ``header, scope, checks, plant, matrices, controller, simulations`` sections.
+    """
+    certificate = result.get("certificate") or {}
+    return {
+        "header": header(result),
+        "scope": scope(result),
+        "checks": checks(certificate),
+        "plant": _matrices.plant_section(result),
+        "matrices": _matrices.matrix_section(result),
+        "controller": _matrices.controller_words(result),
+        "simulations": simulation_rows(result),
+    }
+
+
+def header(result: dict[str, Any]) -> dict[str, Any]:
+    """Verdict, identity of the design, solver and provenance."""
+    certificate = result.get("certificate") or {}
+    verdict = certificate.get("verdict")
+    words, sentence = _VERDICTS.get(verdict, _VERDICTS[None])
+    design, lmi, solver = result.get("design", {}), result.get("lmi") or {}, result.get("solver")
+    versions = result.get("versions") or {}
+    return {
+        "verdict": words, "verdict_class": (verdict or "unchecked"), "verdict_sentence": sentence,
+        "name": str(result.get("name", "(unnamed design)")),
+        "feedback": _FEEDBACK.get(design.get("feedback"), str(design.get("feedback"))),
+        "objective": _OBJECTIVE.get(design.get("objective"), str(design.get("objective"))),
+        "mode": design.get("mode", "synthesis"),
+        "region": region_words(design.get("region") or {}),
+        "limits": _limits_words(design.get("limits")),
+        "gamma": number(lmi.get("gamma")), "mu": number(lmi.get("mu")),
+        "gamma_words": _gamma_words(lmi),
+        "solver": _solver_words(solver),
+        "checker": str(certificate.get("checker", "—")),
+        "date": str(result.get("created") or result.get("date") or "not recorded"),
+        "rendered": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "versions": " · ".join(f"{k} {v}" for k, v in versions.items()) or "not recorded",
+        "schema": str(result.get("schema", "—")),
+    }
+
+
+def region_words(region: dict[str, Any]) -> str:
+    """The region S(alpha, r, theta) of Eq. (13) in words."""
+    parts = []
+    alpha = region.get("alpha")
+    parts.append(f"decay rate Re s < −{number(alpha)}" if alpha else "stability Re s < 0")
+    if region.get("radius") is not None:
+        parts.append(f"disk |s| < {number(region['radius'])}")
+    if region.get("theta_deg") is not None:
+        parts.append(f"sector |Im s| < −Re s·tan {number(region['theta_deg'])}°")
+    return "; ".join(parts)
+
+
+def _gamma_words(lmi: dict[str, Any]) -> str:
+    """``γ = … (μ = γ² = …)`` or why there is none (Theorem 1: γ² = μ)."""
+    if lmi.get("gamma") is None and lmi.get("mu") is None:
+        return "not applicable (no H∞ constraint in this design)"
+    return f"γ = {number(lmi.get('gamma'))}   (μ = γ² = {number(lmi.get('mu'))})"
+
+
+def _limits_words(limits: Any) -> str:
+    """Input limits ``u_max`` as text."""
+    if not limits or not limits.get("u_max"):
+        return "none"
+    return "|u| ≤ " + ", ".join(number(v) for v in limits["u_max"])
+
+
+def _solver_words(solver: dict[str, Any] | None) -> str:
+    """``name version — status — time`` of the SDP solver, or a note for audit mode."""
+    if not solver:
+        return "none (audit mode: the gain was given, not synthesized)"
+    timing = solver.get("total_time_s", solver.get("solve_time_s"))
+    return (f"{solver.get('name', '?')} {solver.get('version', '')} — status "
+            f"{solver.get('status', '?')} — {number(timing, 3)} s").replace("  ", " ")
+
+
+def scope(result: dict[str, Any]) -> dict[str, Any]:
+    """What was proved and over which set: the certificate's scope plus the reading rule."""
+    certificate = result.get("certificate") or {}
+    n_vertices = len(result.get("plant", {}).get("vertices", []))
+    audit = (result.get("design") or {}).get("mode") == "audit" or not result.get("lmi")
+    if audit:
+        rule = (f"Audit mode: the gain K was given and no Lyapunov matrix X was supplied. The checker "
+                f"examined K directly at the {n_vertices} vertices. Without one common X, a property "
+                f"at the vertices does not by itself extend to the polytope between them: that "
+                f"extension rests on the lyapunov checks (a common Lyapunov matrix found by the "
+                f"checker) when they pass, and otherwise only on sampled evidence.")
+    else:
+        rule = (f"The LMIs were checked at the {n_vertices} vertices of the polytope. They are affine "
+                f"in β and share one common matrix X, so they hold at every convex combination of "
+                f"the vertices: the properties hold on the whole polytope, not only at the vertices.")
+    sampled = ("Grid checks (a sample of the simplex, and a grid of the physical parameter box) "
+               "are sampled evidence: they test finitely many points and prove nothing between them.")
+    return {"text": str(certificate.get("scope") or "No scope stated (no certificate)."),
+            "rule": rule, "sampled": sampled, "notes": _affinity_notes(result)}
+
+
+def _affinity_notes(result: dict[str, Any]) -> list[str]:
+    """Warn when physical parameters enter non-affinely (the box may leave the vertex polytope)."""
+    parametric = (result.get("plant") or {}).get("parametric") or {}
+    bad = [name for name, affine in (parametric.get("affine") or {}).items() if not affine]
+    if not bad:
+        return []
+    return [f"The matrices are not affine in {', '.join(bad)}: the physical parameter box is not "
+            f"guaranteed to lie inside the polytope of the vertices, so for those parameters the "
+            f"poles-box checks are the only (sampled) evidence about the physical plant."]
+
+
+def checks(certificate: dict[str, Any]) -> dict[str, Any]:
+    """Checks grouped by family (reading order), the problem summary and the status counts."""
+    rows = [_check_row(c) for c in certificate.get("checks", [])]
+    order = list(FAMILIES) + sorted({r["family"] for r in rows} - set(FAMILIES))
+    groups = []
+    for family in order:
+        members = [r for r in rows if r["family"] == family]
+        if members:
+            groups.append({"family": family, "description": FAMILIES.get(family, ""),
+                           "sampled": family in SAMPLED_FAMILIES, "checks": members})
+    problems = ([r for r in rows if r["status"] == "fail"]
+                + [r for r in rows if r["status"] == "inconclusive"])
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("pass", "fail", "inconclusive")}
+    return {"groups": groups, "problems": problems, "counts": counts, "total": len(rows)}
+
+
+def _check_row(check: dict[str, Any]) -> dict[str, Any]:
+    """One check as display strings."""
+    status = str(check.get("status", "inconclusive"))
+    return {"id": str(check.get("id", "?")), "family": str(check.get("family", "other")),
+            "title": str(check.get("title", "")), "status": status,
+            "status_word": {"pass": "PASS", "fail": "FAIL"}.get(status, "INCONCLUSIVE"),
+            "margin": scientific(check.get("margin")),
+            "tolerance": scientific(check.get("tolerance")),
+            "evidence": evidence_summary(check.get("evidence"))}
+
+
+def simulation_rows(result: dict[str, Any]) -> list[dict[str, str]]:
+    """Metrics of each simulation entry as display strings (empty when there are none)."""
+    rows = []
+    for sim in result.get("simulations") or []:
+        metrics = sim.get("metrics") or {}
+        rows.append({"name": str(sim.get("name", "?")),
+                     "peak_u": _numbers(metrics.get("peak_u")),
+                     "u_max": _numbers(metrics.get("u_max")),
+                     "settling": number(metrics.get("settling_time_s"), 4),
+                     "overshoot": _numbers(metrics.get("overshoot"))})
+    return rows
+
+
+def _numbers(values: Any) -> str:
+    """A scalar or list of numbers as comma-separated text (``—`` when missing)."""
+    if values is None:
+        return "—"
+    if isinstance(values, (list, tuple)):
+        return ", ".join(number(v, 4) for v in values) or "—"
+    return number(values, 4)

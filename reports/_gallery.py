@@ -1,0 +1,67 @@
+"""The list of figures of one report, each with its caption, for both renderers.
+
+Equation numbers refer to the paper in ``../shared/paper/``. The simulation figures come from
+:mod:`reports.sim_figures`, written separately; it is imported lazily and may be absent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from reports import figures
+
+
+def report_figures(result: dict[str, Any]) -> tuple[list[tuple[str, Any]], list[str]]:
+    """Build every figure of the report.
+
+    Parameters
+    ----------
+    result : dict
+        A results document.
+
+    Returns
+    -------
+    figures : list of (str, matplotlib.figure.Figure)
+        Caption and figure, in display order: pole map, sigma plot, simulations.
+    notes : list of str
+        Why an expected figure is absent (no sigma plot for ``p = 0`` or ``ny = 0``).
+    """
+    n_vertices = len(result["plant"].get("vertices", []))
+    found: list[tuple[str, Any]] = [(
+        f"Closed-loop eigenvalues at the {n_vertices} vertices (markers) and at about 500 sampled "
+        f"points of the polytope (grey), over the region S(α, r, θ) of Eq. (13) (shaded). The "
+        f"sample is an illustration; the certificate's checks are the evidence.",
+        figures.pole_map(result))]
+    notes = []
+    sigma = figures.sigma_plot(result)
+    if sigma is None:
+        notes.append("No σ plot: the plant has no disturbance input (p = 0) or no performance "
+                     "output (ny = 0), so there is no w → y transfer.")
+    else:
+        found.append(("Largest singular value of the design closed loop w → y at each vertex "
+                      "versus frequency; the dashed line is the design bound γ (Theorem 1).", sigma))
+    if result.get("simulations"):
+        found.extend(_simulation_figures(result))
+    return found, notes
+
+
+def _simulation_figures(result: dict[str, Any]) -> list[tuple[str, Any]]:
+    """Figures of :func:`reports.sim_figures.simulation_figures`, or none if that module is absent."""
+    builder = _simulation_builder()
+    return list(builder(result)) if builder is not None else []
+
+
+def _simulation_builder() -> Callable[[dict[str, Any]], Any] | None:
+    """The optional simulation figure builder (written separately; may not exist yet)."""
+    try:
+        from reports.sim_figures import simulation_figures
+    except ImportError:
+        return None
+    return simulation_figures
+
+
+def close_all(found: list[tuple[str, Any]]) -> None:
+    """Close the figures once they are serialized."""
+    for _, fig in found:
+        figures.close(fig)

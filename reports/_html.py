@@ -1,0 +1,72 @@
+"""Self-contained HTML rendering of a results document (``docs/results-format.md``).
+
+One HTML string: inline CSS, figures as inline SVG, no scripts and no external URLs. Every piece
+of text that comes from the document is escaped by Jinja2's autoescape; the only markup inserted
+unescaped is the SVG that matplotlib wrote. Equation numbers refer to the paper in
+``../shared/paper/``.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from reports import _content, _gallery
+
+_ID = re.compile(r'\bid="([^"]+)"')
+
+
+def _environment():
+    """The Jinja2 environment over the package's ``templates/`` directory, autoescaping on."""
+    import jinja2
+
+    return jinja2.Environment(loader=jinja2.PackageLoader("reports", "templates"),
+                              autoescape=True, trim_blocks=True, lstrip_blocks=True,
+                              undefined=jinja2.StrictUndefined)
+
+
+def scoped_svg(svg: str, prefix: str) -> str:
+    """Prefix every ``id`` (and its ``#id`` references) so several SVGs can share one page.
+
+    Parameters
+    ----------
+    svg : str
+        SVG markup from :func:`reports.figures.figure_to_svg`.
+    prefix : str
+        A prefix unique to this figure in the page.
+
+    Returns
+    -------
+    str
+        The same drawing with ids ``prefix + id``.
+    """
+    for name in sorted(set(_ID.findall(svg)), key=len, reverse=True):
+        svg = svg.replace(f'id="{name}"', f'id="{prefix}{name}"')
+        svg = svg.replace(f'#{name})', f'#{prefix}{name})').replace(f'#{name}"', f'#{prefix}{name}"')
+    return svg
+
+
+def render_html(result: dict[str, Any]) -> str:
+    """Render a results document as one self-contained HTML page.
+
+    Parameters
+    ----------
+    result : dict
+        A results document (``docs/results-format.md``) with its ``certificate`` (or null).
+
+    Returns
+    -------
+    str
+        HTML with inline CSS and inline SVG figures; no scripts, no external resources.
+    """
+    from reports.figures import figure_to_svg
+
+    view = _content.build(result)
+    found, notes = _gallery.report_figures(result)
+    try:
+        svgs = [{"caption": caption, "svg": scoped_svg(figure_to_svg(fig), f"f{i}-")}
+                for i, (caption, fig) in enumerate(found)]
+    finally:
+        _gallery.close_all(found)
+    template = _environment().get_template("report.html.j2")
+    return template.render(view=view, figures=svgs, figure_notes=notes)

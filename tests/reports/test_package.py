@@ -1,0 +1,36 @@
+"""Package shape: thin ``__init__``, templates as package data, no dependency on lmifb/proofs_check."""
+
+from __future__ import annotations
+
+import importlib.resources
+import pathlib
+import subprocess
+import sys
+
+import reports
+
+
+def test_all_is_sorted_and_public():
+    assert reports.__all__ == sorted(reports.__all__)
+    assert set(reports.__all__) == {"render_html", "render_pdf"}
+    assert all(callable(getattr(reports, name)) for name in reports.__all__)
+
+
+def test_templates_are_package_data():
+    templates = importlib.resources.files("reports") / "templates"
+    assert (templates / "report.html.j2").is_file() and (templates / "report.css").is_file()
+
+
+def test_rendering_never_imports_lmifb_or_proofs_check():
+    code = (
+        "import sys, json; sys.path[:0] = [sys.argv[1], sys.argv[2]]\n"
+        "import conftest, reports\n"
+        "result = conftest.pendulum_result.__wrapped__()\n"
+        "reports.render_html(result); reports.render_pdf(result)\n"
+        "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in ('lmifb', 'proofs_check'))))\n"
+    )
+    here = str(pathlib.Path(reports.__file__).resolve().parents[1])
+    tests = str(pathlib.Path(__file__).resolve().parent)
+    out = subprocess.run([sys.executable, "-c", code, here, tests], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]"
