@@ -15,6 +15,7 @@ Equation numbers refer to the paper in ``../shared/paper/``. Steps, each with it
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -203,7 +204,9 @@ class LmiProblem:
         self.x_cap.value = 10.0 * float(np.linalg.eigvalsh(self.X.value)[-1])
         centre = self._centre_problem(cp)
         try:
-            centre.solve(solver=solver, **opts)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)   # an inaccurate centre is discarded
+                centre.solve(solver=solver, **opts)
             ok = centre.status == "optimal" and self._margins_hold()
         except cp.error.SolverError:
             ok = False

@@ -15,14 +15,19 @@ import json
 import math
 import os
 from collections.abc import Mapping
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 from typing import Any
 
 import numpy as np
 
-from ._parametric import (build_parametric, compile_matrix, corner_vertices, parse_parameters,
-                          source_strings)
+from ._parametric import (
+    build_parametric,
+    compile_matrix,
+    corner_vertices,
+    parse_parameters,
+    source_strings,
+)
 from .errors import AssumptionError, DesignFileError
 from .model import MATRICES, PolytopicPlant, plant_from_vertices
 from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
@@ -31,7 +36,7 @@ DESIGN_SCHEMA = "lmifb/design/v1"
 MAX_FILE_BYTES = 5_000_000
 
 
-@lru_cache(maxsize=None)
+@cache
 def schema(kind: str = "design") -> dict[str, Any]:
     """The published JSON Schema (``design`` or ``result``)."""
     text = resources.files("lmifb.schemas").joinpath(f"{kind}-v1.json").read_text()

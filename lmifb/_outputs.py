@@ -1,0 +1,73 @@
+"""Writing the output folder atomically: all files or none, never a mix.
+
+Equation numbers refer to the paper in ``../shared/paper/``. Every file is written into a temporary
+sibling folder, flushed and fsynced, a ``MANIFEST.json`` (names, sizes, SHA-256) is written last, and the
+folder is swapped into place with ``os.replace``. A crash, Ctrl-C or SIGTERM leaves either the previous
+complete set or the new complete set; a folder without a manifest is incomplete by definition.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from collections.abc import Mapping
+from pathlib import Path
+
+MANIFEST = "MANIFEST.json"
+
+
+def _write_file(path: Path, data: bytes) -> None:
+    with open(path, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def write_output_folder(out: Path, files: Mapping[str, bytes]) -> Path:
+    """Write ``files`` (name -> bytes) as the complete content of folder ``out``; returns ``out``.
+
+    Raises ``OSError`` when the folder cannot be written; the previous content of ``out`` is intact.
+    """
+    out = Path(out)
+    parent = out.parent if str(out.parent) else Path(".")
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = parent / f".{out.name}.tmp-{os.getpid()}-{time.monotonic_ns()}"
+    tmp.mkdir()
+    try:
+        manifest = {}
+        for name, data in files.items():
+            _write_file(tmp / name, data)
+            manifest[name] = {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+        _write_file(tmp / MANIFEST, json.dumps({"files": manifest}, indent=2).encode())
+        _swap_into_place(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _swap_into_place(tmp: Path, out: Path) -> None:
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    old = out.parent / f".{out.name}.old-{os.getpid()}-{time.monotonic_ns()}"
+    os.replace(out, old)
+    try:
+        os.replace(tmp, out)
+    except BaseException:
+        os.replace(old, out)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def is_complete(out: Path) -> bool:
+    """True if ``out`` holds a manifest and every file it lists, with the recorded hashes."""
+    try:
+        manifest = json.loads((Path(out) / MANIFEST).read_text())["files"]
+        return all(hashlib.sha256((Path(out) / n).read_bytes()).hexdigest() == e["sha256"]
+                   for n, e in manifest.items())
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
