@@ -31,11 +31,36 @@ _LAZY = {
     "LmiProblem": ("_problem", "LmiProblem"),
 }
 
-__all__ = sorted([
-    "AssumptionError", "DesignFileError", "DesignSpec", "Feedback", "InfeasibleError", "LmifbError",
-    "Objective", "PlantVertex", "PolytopicPlant", "Region", "SolverError", "SolverOptions",
-    "plant_from_statespace", "plant_from_vertices", "__version__", *_LAZY,
-])
+__all__ = [
+    "AssumptionError",
+    "Design",
+    "DesignFileError",
+    "DesignSpec",
+    "Feedback",
+    "InfeasibleError",
+    "LmiProblem",
+    "LmifbError",
+    "Objective",
+    "PlantVertex",
+    "PolytopicPlant",
+    "RealizedController",
+    "Region",
+    "SolverError",
+    "SolverOptions",
+    "__version__",
+    "audit",
+    "augment_for_position_feedback",
+    "augment_for_velocity_feedback",
+    "design",
+    "load_design",
+    "plant_from_statespace",
+    "plant_from_vertices",
+    "realize",
+    "realize_position_feedback",
+    "realize_state_feedback",
+    "realize_velocity_feedback",
+    "synthesize",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -82,11 +82,7 @@ def simulate_all(doc: dict[str, Any]) -> list[dict[str, Any]] | None:
         return None
     from .simulate import simulate
 
-    return [run for sc in scenarios for run in _as_list(simulate(doc, sc))]
-
-
-def _as_list(value: Any) -> list[dict[str, Any]]:
-    return value if isinstance(value, list) else [value]
+    return [run for sc in scenarios for run in simulate(doc, sc)["runs"]]
 
 
 def controller_mat(doc: dict[str, Any]) -> bytes:

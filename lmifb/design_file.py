@@ -158,7 +158,7 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
         problems.append(("$.limits.u_max", f"expected {plant.m} values (one per input), got {len(u_max)}"))
     gain, gain_source = _gain(doc.get("gain"), plant, feedback, problems)
     sims = tuple(doc.get("simulations") or ())
-    problems += _simulation_problems(list(sims), plant)
+    problems += _simulation_problems(list(sims), plant, u_max is not None)
     if problems:
         raise DesignFileError(problems)
     return DesignSpec(name=doc["name"], plant=plant, feedback=feedback, region=region,
@@ -181,14 +181,17 @@ def _gain(raw: Any, plant: PolytopicPlant, feedback: Feedback, problems: list[tu
     return K, raw.get("source")
 
 
-def _simulation_problems(sims: list[Any], plant: PolytopicPlant) -> list[tuple[str, str]]:
+def _simulation_problems(sims: list[Any], plant: PolytopicPlant, has_u_max: bool
+                         ) -> list[tuple[str, str]]:
     if not sims:
         return []
     from .simulate import validate_scenarios
 
-    names = set(plant.parametric.parameters) if plant.parametric else set()
-    return validate_scenarios(sims, n=plant.n, m=plant.m, p=plant.p, parameter_names=names,
-                              path="$.simulations")
+    par = plant.parametric
+    return validate_scenarios(sims, n=plant.n, m=plant.m, p=plant.p,
+                              parameter_names=set(par.parameters) if par else set(),
+                              path="$.simulations", parameter_box=dict(par.parameters) if par else None,
+                              vertex_count=len(plant.vertices), has_u_max=has_u_max)
 
 
 def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None) -> PolytopicPlant:
