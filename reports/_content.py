@@ -197,15 +197,21 @@ def _check_row(check: dict[str, Any]) -> dict[str, Any]:
 
 
 def simulation_rows(result: dict[str, Any]) -> list[dict[str, str]]:
-    """Metrics of each simulation entry as display strings (empty when there are none)."""
+    """Metrics of every simulation run as display strings (empty when there are none).
+
+    An entry of ``result["simulations"]`` is one run, or a scenario whose ``runs`` list holds them.
+    """
     rows = []
-    for sim in result.get("simulations") or []:
-        metrics = sim.get("metrics") or {}
-        rows.append({"name": str(sim.get("name", "?")),
-                     "peak_u": _numbers(metrics.get("peak_u")),
-                     "u_max": _numbers(metrics.get("u_max")),
-                     "settling": number(metrics.get("settling_time_s"), 4),
-                     "overshoot": _numbers(metrics.get("overshoot"))})
+    for entry in result.get("simulations") or []:
+        for sim in entry.get("runs") or [entry]:
+            metrics = sim.get("metrics") or {}
+            within = metrics.get("peak_u_within_limit")
+            rows.append({"name": str(sim.get("name", entry.get("name", "?"))),
+                         "peak_u": _numbers(metrics.get("peak_u")),
+                         "u_max": _numbers(metrics.get("u_max")),
+                         "within": {True: "yes", False: "NO"}.get(within, "—"),
+                         "settling": _numbers(metrics.get("settling_time_s")),
+                         "overshoot": _numbers(metrics.get("overshoot"))})
     return rows
 
 

@@ -181,18 +181,19 @@ def _figures_section(pdf: Any, pngs: list[tuple[str, bytes, float]], notes: list
                      simulations: list[dict[str, str]]) -> None:
     """Section 5: figures (PNG), absent-figure notes and the simulation metrics."""
     _heading(pdf, "5. Figures")
+    for note in notes:
+        _paragraph(pdf, note, 8.5, _MUTED)
     for k, (caption, png, aspect) in enumerate(pngs, start=1):
         width = min(pdf.epw, 165.0)
         if pdf.get_y() + width * aspect + 14 > pdf.page_break_trigger:
             pdf.add_page()
         pdf.image(io.BytesIO(png), x=pdf.l_margin + (pdf.epw - width) / 2, w=width)
         _paragraph(pdf, f"Figure {k}. {caption}", 8, _MUTED)
-    for note in notes:
-        _paragraph(pdf, note, 8.5, _MUTED)
     if simulations:
         _paragraph(pdf, "Simulation metrics", 9.5, _INK, "B")
-        _pdf_tables.key_value_table(pdf, [(s["name"], f"peak |u| {s['peak_u']};  u_max {s['u_max']};  "
-                                           f"settling {s['settling']} s;  overshoot {s['overshoot']}")
+        _pdf_tables.key_value_table(pdf, [(s["name"], f"peak |u| {s['peak_u']};  u_max {s['u_max']} "
+                                           f"(within: {s['within']});  settling {s['settling']} s;  "
+                                           f"overshoot {s['overshoot']}")
                                           for s in simulations], 40)
 
 

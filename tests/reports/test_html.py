@@ -158,3 +158,29 @@ def test_many_vertices_share_one_marker_style(mimo_result):
     labels = [str(line.get_label()) for line in fig.axes[0].get_lines()]
     assert "vertices (12)" in labels
     figures.close(fig)
+
+
+def _scenario():
+    import numpy as np
+
+    t = np.linspace(0.0, 2.0, 41)
+    x = [(np.exp(-3 * t) * 0.78).tolist(), (-3 * np.exp(-3 * t) * 0.78).tolist()]
+    u = [(np.sin(t) * 20).tolist()]
+    run = {"name": "release @ m = 0.11", "t": t.tolist(), "x": x, "u": u, "u_command": None,
+           "xi": [], "omega": None, "w": None, "absolute_positions": None, "closed_loop_from": 0.0,
+           "controller_kind": "position", "design_loop": {"x": x, "u": u},
+           "max_abs_difference": 1e-9,
+           "metrics": {"peak_u": [20.0], "u_max": [25.0], "peak_u_within_limit": True,
+                       "settling_time_s": [1.3, None], "overshoot": [0.0]}}
+    return {"name": "release", "runs": [run]}
+
+
+def test_scenarios_with_runs_render_with_the_real_figure_module(pendulum_result):
+    pytest.importorskip("reports.sim_figures")
+    result = copy.deepcopy(pendulum_result)
+    result["simulations"] = [_scenario()]
+    html = reports.render_html(result)
+    assert "release @ m = 0.11" in html and "1.3, —" in html and ">yes<" in html
+    assert html.count("<svg") >= 2
+    assert "<script" not in html.lower()
+    assert reports.render_pdf(result).startswith(b"%PDF")
