@@ -21,8 +21,20 @@ on the whole interval.
 ``lmi-exact.gain`` certifies the gain that is implemented: with ``M' = K X`` (exact product of the
 stored float K and the rational X) the LMIs in ``(X, M')`` are those of ``A_cl = A - B K`` itself.
 
-Timing (one core, measured on this repository's examples): blocks of size 2 n_aug = 42 (n_aug = 21)
-take about 0.1-0.3 s each; blocks larger than :data:`MAX_SIZE` are not attempted (inconclusive).
+Timing (one core, a position-feedback spring chain, entries of about 175 bits after scaling):
+
+===========  ==========  ===========  ======================
+n_aug        alpha (n)   radius (2n)  theta (2n, two blocks)
+===========  ==========  ===========  ======================
+5            < 1 ms      1 ms         2 ms
+11           1 ms        14 ms        49 ms
+17           5 ms        0.11 s       0.34 s
+21           11 ms       0.26 s       0.88 s
+===========  ==========  ===========  ======================
+
+Cost grows roughly like size^4 (size^3 operations on integers whose length grows like size). Blocks
+larger than :data:`MAX_SIZE` = 64 (about 2.5 s each) are not attempted: the check is inconclusive with
+that reason. ``lmi-exact.gain`` repeats every LMI once more with ``M' = K X``.
 """
 
 from __future__ import annotations
@@ -38,7 +50,7 @@ from ._data import ResultData, Vertex
 from .augment import augment
 from .lmi import region_families
 
-MAX_SIZE = 96
+MAX_SIZE = 64
 
 
 @dataclass(frozen=True)
@@ -66,7 +78,7 @@ class Dyadic:
 
     def __matmul__(self, other: Dyadic) -> Dyadic:
         if self.N.shape[1] == 0:
-            return Dyadic(np.zeros((self.N.shape[0], other.N.shape[1]), dtype=object) * 0, 0)
+            return Dyadic(np.zeros((self.N.shape[0], other.N.shape[1]), dtype=object), 0)
         return Dyadic(np.dot(self.N, other.N), self.shift + other.shift)
 
     def __add__(self, other: Dyadic) -> Dyadic:
@@ -86,12 +98,8 @@ class Dyadic:
         return Dyadic(self.N * num, self.shift + den.bit_length() - 1)
 
 
-def _zeros(r: int, c: int) -> Dyadic:
-    return Dyadic(np.array([[0] * c for _ in range(r)], dtype=object).reshape(r, c), 0)
-
-
 def _eye(k: int, c: float) -> Dyadic:
-    E = np.zeros((k, k), dtype=object) * 0
+    E = np.zeros((k, k), dtype=object)
     for i in range(k):
         E[i, i] = 1
     return Dyadic(E, 0).times(c)

@@ -210,7 +210,8 @@ def _relative_gap(check_id: str, title: str, gap: float, scale_: float, threshol
 
 
 def check_consistency(data: ResultData) -> list[Check]:
-    """Family ``consistency``: stored ``augmented.vertices``, ``gain.K`` vs ``M X^-1``, symmetric X."""
+    """Family ``consistency``: stored ``augmented.vertices``, ``gain.K`` vs ``M X^-1``, symmetric X,
+    ``gamma = sqrt(mu)``."""
     checks = []
     stored = (data.raw.get("augmented") or {}).get("vertices")
     if stored is not None:
@@ -238,4 +239,8 @@ def check_consistency(data: ResultData) -> list[Check]:
         asym = float(np.max(np.abs(data.X - data.X.T)))
         checks.append(_relative_gap("consistency.X-symmetric", "stored X is symmetric", asym,
                                     float(np.max(np.abs(data.X))), 1e-12, {}))
+    if data.mu is not None and data.gamma is not None:
+        checks.append(_relative_gap("consistency.gamma", "stored gamma equals sqrt(mu) (Theorem 1)",
+                                    abs(data.gamma ** 2 - data.mu), abs(data.mu), 1e-9,
+                                    {"gamma": data.gamma, "mu": data.mu}))
     return checks

@@ -118,3 +118,8 @@ def test_corruption_detected_for_arbitrary_gains(plant, seed):
     checks = _by_id(check_equivalence(parse_result(bad)))
     assert checks["equivalence.controller"].status is Status.FAIL
     assert checks["equivalence.similarity.v1"].status is Status.FAIL
+
+
+def test_gain_blocks_corruption_fails(design):
+    bad = modified(design, ["gain", "K1", 0, 0], design["gain"]["K1"][0][0] + 1.0)
+    assert check_gain_blocks(parse_result(bad))[0].status is Status.FAIL

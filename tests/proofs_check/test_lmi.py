@@ -108,3 +108,19 @@ def test_consistency_passes_and_detects_corruption(design):
     X[0, 1] += 1e-3
     bad = modified(design, ["lmi", "X"], X.tolist())
     assert _by_id(check_consistency(parse_result(bad)))["consistency.X-symmetric"].status is Status.FAIL
+
+
+def test_gamma_must_match_mu(design):
+    assert _by_id(check_consistency(parse_result(design)))["consistency.gamma"].passed
+    bad = modified(design, ["lmi", "gamma"], design["lmi"]["gamma"] * 0.9)
+    assert _by_id(check_consistency(parse_result(bad)))["consistency.gamma"].status is Status.FAIL
+
+
+@pytest.mark.parametrize("path, value, failing", [
+    (["design", "region", "radius"], 2.0, "lmi.radius.v1"),
+    (["design", "region", "theta_deg"], 5.0, "lmi.theta.v1"),
+    (["lmi", "mu"], 1e-6, "lmi.hinf.v1"),
+])
+def test_each_region_lmi_can_fail(design, path, value, failing):
+    checks = _by_id(check_lmis(parse_result(modified(design, path, value))))
+    assert checks[failing].status is Status.FAIL
