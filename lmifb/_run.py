@@ -165,10 +165,17 @@ def run_verify(args: Any) -> int:
     except LmifbError as exc:
         return _fail(args, INCONCLUSIVE, "inconclusive", f"{source}: {exc}")
     doc = design.to_json()
+    doc["created"] = _now()
     if not args.no_simulate:
         doc["simulations"] = simulate_all(doc)
     doc["certificate"] = certify(doc)
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name))
+
+
+def _now() -> str:
+    from datetime import datetime, timezone
+
+    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def _fail(args: Any, code: int, verdict: str, message: str) -> int:

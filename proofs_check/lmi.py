@@ -128,20 +128,45 @@ def lmi_block(name: str, param: float | None, v: Vertex, X: Tracked, M: Tracked)
     raise ValueError(f"unknown LMI family {name!r}; expected hinf, alpha, radius or theta")
 
 
-def negative_definite_check(id: str, family: str, title: str, L: Tracked) -> Check:
-    """Check ``L < 0`` from ``-lambda_max`` and the rigorous floating-point tolerance."""
-    k = L.value.shape[0]
-    if k == 0:
-        return Check.from_margin(id, family, title, math.inf, 0.0, {"size": 0})
-    lam = np.linalg.eigvalsh(L.value)
+def _power_of_two_scaling(L: np.ndarray) -> np.ndarray:
+    """``d_i = 2^k`` closest to ``|L_ii|^{-1/2}`` (1 where the diagonal is 0)."""
+    diag = np.sqrt(np.abs(np.diag(L)))
+    return np.exp2(np.round(-np.log2(np.where(diag > 0, diag, 1.0))))
+
+
+def _eig_test(value: np.ndarray, error: np.ndarray) -> tuple[float, float, dict[str, float]]:
+    k = value.shape[0]
+    lam = np.linalg.eigvalsh(value)
     norm = float(np.max(np.abs(lam)))
-    forming = float(np.linalg.norm(L.error, "fro"))
+    forming = float(np.linalg.norm(error, "fro"))
     solver = EIG_CONSTANT * k * np.finfo(float).eps * norm
     tol = (forming + solver) * (1 + 1e-6)
     margin = -float(lam[-1])
-    evidence = {"lambda_max": float(lam[-1]), "norm_L": norm, "forming_error_bound": forming,
-                "eigensolver_bound": solver, "bound": tol, "size": k,
-                "relative_margin": margin / norm if norm > 0 else 0.0}
+    return margin, tol, {"lambda_max": float(lam[-1]), "norm_L": norm, "forming_error_bound": forming,
+                         "eigensolver_bound": solver, "bound": tol, "size": k,
+                         "relative_margin": margin / norm if norm > 0 else 0.0}
+
+
+def negative_definite_check(id: str, family: str, title: str, L: Tracked) -> Check:
+    """Check ``L < 0`` from ``-lambda_max`` and the rigorous floating-point tolerance.
+
+    The test is made on ``L`` and, if that is inconclusive, on ``D L D`` with ``D`` a diagonal of
+    powers of two (Jacobi scaling). ``D L D`` is a congruence, so definiteness is unchanged;
+    multiplying by powers of two is exact in floating point, so the forming-error bound scales to
+    ``D |E| D`` exactly. Both tests are rigorous, so they cannot disagree; the scaled one resolves LMIs
+    whose states mix units (a suspension LMI mixes metres and newtons: ``||L|| ~ 1e9``).
+    """
+    k = L.value.shape[0]
+    if k == 0:
+        return Check.from_margin(id, family, title, math.inf, 0.0, {"size": 0})
+    margin, tol, evidence = _eig_test(L.value, L.error)
+    if -tol <= margin <= tol:
+        d = _power_of_two_scaling(L.value)
+        m2, t2, ev2 = _eig_test(L.value * d[:, None] * d[None, :], L.error * d[:, None] * d[None, :])
+        if not -t2 <= m2 <= t2:
+            ev2.update(scaling="D L D, D = diag(2^k) ~ |L_ii|^(-1/2) (exact congruence)",
+                       unscaled_margin=margin, unscaled_bound=tol)
+            margin, tol, evidence = m2, t2, ev2
     return Check.from_margin(id, family, title, margin, tol, evidence)
 
 

@@ -124,3 +124,29 @@ def test_gamma_must_match_mu(design):
 def test_each_region_lmi_can_fail(design, path, value, failing):
     checks = _by_id(check_lmis(parse_result(modified(design, path, value))))
     assert checks[failing].status is Status.FAIL
+
+
+def _badly_scaled(delta: float) -> np.ndarray:
+    """D0 N D0 with N = [[-1, 1 - delta], [1 - delta, -1]] and D0 = diag(3e4, 1e-3): negative definite
+    iff delta in (0, 2); the smallest eigenvalue of the unscaled matrix is ~ -1e9."""
+    N = np.array([[-1.0, 1.0 - delta], [1.0 - delta, -1.0]])
+    d = np.array([3e4, 1e-3])
+    return N * d[:, None] * d[None, :]
+
+
+def test_jacobi_scaling_resolves_unit_mixed_lmi():
+    from proofs_check.lmi import negative_definite_check
+
+    L = _badly_scaled(1e-3)
+    assert np.all(np.linalg.eigvals(np.array([[-1.0, 1 - 1e-3], [1 - 1e-3, -1.0]])) < 0)  # independent
+    check = negative_definite_check("t", "lmi", "t", Tracked.exact(L))
+    assert check.status is Status.PASS
+    assert "scaling" in check.evidence
+
+
+def test_jacobi_scaling_still_fails_indefinite_lmi():
+    from proofs_check.lmi import negative_definite_check
+
+    L = _badly_scaled(-1e-3)     # N has eigenvalue +1e-3: indefinite
+    assert np.linalg.eigvalsh(np.array([[-1.0, 1 + 1e-3], [1 + 1e-3, -1.0]]))[-1] > 0
+    assert negative_definite_check("t", "lmi", "t", Tracked.exact(L)).status is Status.FAIL
