@@ -29,6 +29,7 @@ class SolverReport:
     total_time_s: float
     objective_value: float | None
     self_check_max_eig: float | None = None
+    note: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         return dict(self.__dict__)

@@ -60,8 +60,15 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
                               culprit="region")
     name = solver or spec.solver.name
     timeout = timeout_s or spec.solver.timeout_s
+    note = None
     if problem is None:
         problem, raw = _solve_rescaled(spec, design_vertices, families, name, timeout)
+        if solver is None and name == "CLARABEL" and raw.status not in _INFEASIBLE | {"optimal"}:
+            # Clarabel's NumericalError / inaccurate: SCS is the fallback (its answer is self-checked
+            # and certified like any other; an inaccurate SCS answer is still inconclusive).
+            first_status = raw.status
+            problem, raw = _solve_rescaled(spec, design_vertices, families, "SCS", timeout)
+            name, note = "SCS", f"fallback after CLARABEL returned '{first_status[:120]}'"
     else:
         raw = problem.solve(spec.region, name, timeout)
     _raise_for_status(raw, spec, design_vertices, families, name)
@@ -71,7 +78,7 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
                           total_time_s=time.perf_counter() - t0, objective_value=raw.objective_value,
-                          self_check_max_eig=worst)
+                          self_check_max_eig=worst, note=note)
     return Design(spec=spec, augmented=design_vertices, K=K, K1=K1, K2=K2, K3=K3, X=raw.X, M=raw.M,
                   mu=raw.mu, epsilon=spec.solver.epsilon, families=tuple(families),
                   controller=realize(K, spec.plant, spec.feedback), solver=report,
