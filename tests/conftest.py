@@ -14,7 +14,12 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, settings
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+_TESTS = Path(__file__).resolve().parent
+# Test modules are imported with --import-mode=importlib (test files in different folders may share a
+# basename), so the folders that hold shared helpers (strategies.py, _fixtures.py) go on sys.path here.
+for _folder in [_TESTS, *sorted(p for p in _TESTS.iterdir() if p.is_dir() and not p.name.startswith((".", "_")))]:
+    if str(_folder) not in sys.path:
+        sys.path.insert(0, str(_folder))
 
 settings.register_profile("ci", max_examples=40, deadline=2000, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow])
