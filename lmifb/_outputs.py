@@ -8,12 +8,16 @@ complete set or the new complete set; a folder without a manifest is incomplete 
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
 import shutil
+import signal
+import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 
 MANIFEST = "MANIFEST.json"
@@ -31,8 +35,9 @@ def write_output_folder(out: Path, files: Mapping[str, bytes]) -> Path:
 
     Raises ``OSError`` when the folder cannot be written; the previous content of ``out`` is intact.
     """
-    out = Path(out)
-    parent = out.parent if str(out.parent) else Path(".")
+    out = Path(out).absolute()
+    _refuse_foreign(out)
+    parent = out.parent
     parent.mkdir(parents=True, exist_ok=True)
     tmp = parent / f".{out.name}.tmp-{os.getpid()}-{time.monotonic_ns()}"
     tmp.mkdir()
@@ -42,11 +47,40 @@ def write_output_folder(out: Path, files: Mapping[str, bytes]) -> Path:
             _write_file(tmp / name, data)
             manifest[name] = {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
         _write_file(tmp / MANIFEST, json.dumps({"files": manifest}, indent=2).encode())
-        _swap_into_place(tmp, out)
+        with _signals_deferred():
+            _swap_into_place(tmp, out)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        with _signals_deferred():   # a second Ctrl-C must not interrupt the clean-up
+            shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def _refuse_foreign(out: Path) -> None:
+    """Only an lmifb output folder (it has a manifest) or an empty folder may be replaced: ``--out .``
+    or ``--out ~/project`` must not swap the user's own folder away and delete it."""
+    if not out.exists() and not out.is_symlink():
+        return
+    if not out.is_dir() or out.is_symlink():
+        raise OSError(errno.EEXIST, f"{out} exists and is not a folder; refusing to replace it")
+    if not (out / MANIFEST).is_file() and any(out.iterdir()):
+        raise OSError(errno.ENOTEMPTY, f"{out} is a non-empty folder that is not an lmifb output folder "
+                                       f"(no {MANIFEST}); refusing to replace it")
+
+
+@contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT/SIGTERM while the folder is swapped (they are delivered right after), so that an
+    interruption cannot leave the ``.old-`` or ``.tmp-`` sibling behind."""
+    blockable = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
+    if not blockable:
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _swap_into_place(tmp: Path, out: Path) -> None:

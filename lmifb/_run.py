@@ -26,8 +26,9 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr)
 
 
-class _Timeout(Exception):
-    pass
+class _Timeout(BaseException):
+    """Raised by the --timeout alarm; a BaseException so that no ``except Exception`` on the way
+    (solver wrappers, the infeasibility diagnosis) can swallow it."""
 
 
 @contextmanager
@@ -167,7 +168,10 @@ def run_verify(args: Any) -> int:
     doc = design.to_json()
     doc["created"] = _now()
     if not args.no_simulate:
-        doc["simulations"] = simulate_all(doc)
+        try:
+            doc["simulations"] = simulate_all(doc)
+        except DesignFileError as exc:   # a scenario that does not fit the designed loop
+            return _fail(args, _input_error(exc, source), "bad-input", str(exc))
     doc["certificate"] = certify(doc)
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name))
 

@@ -111,6 +111,27 @@ def _guarded(handler, args: argparse.Namespace) -> int:  # type: ignore[no-untyp
     except KeyboardInterrupt:
         print("interrupted: no partial output was left behind", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - a bug must still end with a verdict, not a traceback
+        return _internal_error(args, exc)
+
+
+def _internal_error(args: argparse.Namespace, exc: Exception) -> int:
+    """Exit 3 (nothing was certified) with a one-line message; LMIFB_DEBUG=1 shows the traceback."""
+    import json
+    import os
+    import traceback
+
+    where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+    at = f" at {os.path.basename(where.filename)}:{where.lineno}" if where else ""
+    message = (f"internal error{at}: {type(exc).__name__}: {exc} -- this is a bug in lmifb, "
+               f"nothing was certified (set LMIFB_DEBUG=1 for the traceback)")
+    if os.environ.get("LMIFB_DEBUG"):
+        traceback.print_exception(exc, file=sys.stderr)
+    print(message, file=sys.stderr)
+    if getattr(args, "json", False):
+        sys.stdout.write(json.dumps({"verdict": "inconclusive", "exit_code": 3, "error": message,
+                                     "checks": []}) + "\n")
+    return 3
 
 
 if __name__ == "__main__":  # pragma: no cover

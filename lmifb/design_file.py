@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ._expr import ExpressionError
 from ._parametric import (
     build_parametric,
     compile_matrix,
@@ -172,7 +173,9 @@ def _gain(raw: Any, plant: PolytopicPlant, feedback: Feedback, problems: list[tu
     if raw is None:
         return None, None
     n_aug = plant.n + (0 if feedback is Feedback.STATE else plant.m)
-    K = np.array(raw["K"], dtype=float) if all(isinstance(r, list) for r in raw["K"]) else None
+    rows = raw["K"]
+    rectangular = all(isinstance(r, list) for r in rows) and len({len(r) for r in rows}) <= 1
+    K = np.array(rows, dtype=float) if rectangular else None   # ragged rows: np.array would raise
     if K is None or K.ndim != 2 or K.shape != (plant.m, n_aug):
         got = "ragged" if K is None or K.ndim != 2 else f"{K.shape[0]}x{K.shape[1]}"
         problems.append(("$.gain.K", f"expected {plant.m}x{n_aug} for {feedback.value} feedback "
@@ -217,7 +220,10 @@ def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None) -> Pol
     shapes = _shapes(compiled, raw.get("positions"), problems)
     if problems:
         raise DesignFileError(problems)
-    form = build_parametric(params, compiled, sources, shapes)
+    try:
+        form = build_parametric(params, compiled, sources, shapes)
+    except ExpressionError as exc:   # finite at the corners, not inside the box (e.g. 1/(m - 0.1))
+        raise DesignFileError([("$.plant", f"inside the parameter box: {exc}")]) from None
     verts = [v.as_dict() for v in corner_vertices(form)]
     return plant_from_vertices(verts, positions=raw.get("positions"), names=names, parametric=form)
 
