@@ -220,6 +220,10 @@ def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None) -> Pol
     shapes = _shapes(compiled, raw.get("positions"), problems)
     if problems:
         raise DesignFileError(problems)
+    for key, (rows, cols) in shapes.items():
+        if key not in sources and rows and cols:   # an omitted block (e.g. output.G) is zero; results.json
+            compiled[key] = [[0.0] * cols for _ in range(rows)]      # must still hold its expressions
+            sources[key] = [["0.0"] * cols for _ in range(rows)]
     try:
         form = build_parametric(params, compiled, sources, shapes)
     except ExpressionError as exc:   # finite at the corners, not inside the box (e.g. 1/(m - 0.1))

@@ -240,3 +240,59 @@ def test_second_run_replaces_the_whole_set(tmp_path, certified_folder):
     assert not (out / "stale.txt").exists()
     assert json.loads((out / "results.json").read_text())["name"] == "pendulum-velocity"
     assert leftovers(tmp_path) == []
+
+
+def _signal_run(out: Path, sig: int, delay: float) -> int:
+    import signal as _signal  # noqa: F401 - documents that sig is a signal number
+    import subprocess
+    import sys
+    import time
+
+    from _cli_helpers import BIN
+
+    proc = subprocess.Popen([sys.executable, str(BIN / "lmifb-verify"), str(EXAMPLES / "pendulum_velocity.json"),
+                             "--out", str(out), "--no-pdf", "--no-simulate", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
+    time.sleep(delay)
+    proc.send_signal(sig)
+    try:
+        proc.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    return proc.returncode
+
+
+def test_sigterm_and_sigint_at_random_moments_never_leave_a_mix(tmp_path, certified_folder):
+    """Signals at random delays (seeded) during a run that replaces a previous complete output: the
+    folder is afterwards the previous set or the new set (MANIFEST hashes match), nothing else."""
+    import random
+    import signal
+
+    out, previous = _previous_run(tmp_path, certified_folder)
+    rng = random.Random(20261214)
+    seen = set()
+    for k in range(8):
+        delay = rng.uniform(0.2, 4.0) if k < 6 else rng.uniform(0.0, 0.2)
+        code = _signal_run(out, signal.SIGTERM if k % 2 else signal.SIGINT, delay)
+        assert code in (0, 130, -signal.SIGTERM, -signal.SIGINT, 1), code
+        assert _outputs.is_complete(out), f"incomplete after signal at {delay:.2f} s (exit {code})"
+        name = json.loads((out / "results.json").read_text())["name"]
+        assert name in ("pendulum-position", "pendulum-velocity")
+        assert ((out / "MANIFEST.json").read_bytes() == previous) == (name == "pendulum-position")
+        assert leftovers(tmp_path) == [], f"leftovers after signal at {delay:.2f} s"
+        seen.add(name)
+    assert "pendulum-position" in seen      # at least one run was interrupted before its swap
+
+
+def test_omitted_output_block_is_written_as_zero_expressions(tmp_path):
+    """Found by the fuzzer: output.G omitted (zero) left parametric.expressions without G, and
+    proofs_check's box sampling crashed on it. The defaulted block is now written out."""
+    from _cli_helpers import mutated, write_design
+
+    doc = mutated("quanser_suspension_velocity", simulations=None)
+    del doc["output"]["G"]
+    res = run_cli([write_design(tmp_path, doc), "--out", tmp_path / "out", *FAST])
+    assert res.code == 0, res.err
+    expressions = json.loads((tmp_path / "out" / "results.json").read_text())["plant"]["parametric"]["expressions"]
+    assert expressions["G"] == [["0.0"]]
