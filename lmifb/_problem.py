@@ -166,7 +166,9 @@ class LmiProblem:
         t0 = time.perf_counter()
         solve_time = 0.0
         try:
-            self.problem.solve(solver=solver, **opts)
+            with warnings.catch_warnings():   # "inaccurate" is handled through the status
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=solver, **opts)
         except cp.error.SolverError as exc:
             return RawSolution(f"solver_error: {exc}", None, None, None, None,
                                time.perf_counter() - t0, 0.0, solver)

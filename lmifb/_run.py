@@ -129,7 +129,8 @@ def _worst_by_family(cert: dict[str, Any]) -> dict[str, tuple[float | None, str]
     return worst
 
 
-def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None) -> str:
+def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
+            outputs: tuple[str, ...] = ("html", "pdf")) -> str:
     lines = [f"{doc['name']}: {cert['verdict'].upper()}"]
     gamma = (doc.get("lmi") or {}).get("gamma")
     if gamma is not None:
@@ -141,7 +142,9 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None) -> str:
     for cid in cert["inconclusive"]:
         lines.append(f"  INCONCLUSIVE: {cid}")
     if out is not None:
-        lines.append(f"  outputs: {out}/ (results.json, controller.mat, report.html, report.pdf)")
+        names = ["results.json", "controller.mat"] + [f for f, on in (
+            ("report.html", "html" in outputs), ("report.pdf", "pdf" in outputs)) if on]
+        lines.append(f"  outputs: {out}/ ({', '.join(names)})")
     return "\n".join(lines)
 
 
@@ -177,9 +180,9 @@ def run_verify(args: Any) -> int:
 
 
 def _now() -> str:
-    from datetime import datetime, timezone
+    from datetime import UTC, datetime
 
-    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def _fail(args: Any, code: int, verdict: str, message: str) -> int:
@@ -210,7 +213,7 @@ def _finish(args: Any, doc: dict[str, Any], out: Path) -> int:
     elif args.quiet:
         print(f"{doc['name']}: {cert['verdict']}")
     else:
-        print(summary(doc, cert, written))
+        print(summary(doc, cert, written, tuple(k for k, off in (("html", args.no_html), ("pdf", args.no_pdf)) if not off)))
     return code
 
 

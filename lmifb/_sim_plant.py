@@ -74,7 +74,10 @@ def _evaluate_matrices(parametric: Mapping[str, Any], env: Mapping[str, float], 
     names = set(parametric["parameters"])
     out = {}
     for key, (rows, cols) in dims.items():
-        table = parametric["expressions"][key]
+        table = parametric["expressions"].get(key)
+        if table is None:             # an omitted block (no H, no output) is zero
+            out[key] = np.zeros((rows, cols))
+            continue
         entries = [[parse_entry(v, names) for v in row] for row in table] if rows else []
         values = [[e if isinstance(e, float) else float(e.evaluate(env)) for e in row] for row in entries]
         out[key] = _matrix(values, rows, cols, f"$.plant.parametric.expressions.{key}")

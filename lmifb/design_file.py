@@ -205,7 +205,7 @@ def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None) -> Pol
     if "vertices" in raw:
         return _vertex_plant(raw, output, names)
     params, problems = parse_parameters(raw.get("parameters") or {})
-    known = set(params)
+    known = set(params) | set(raw.get("parameters") or {})   # a bad interval is reported once
     compiled, sources = {}, {}
     blocks = {"A": raw.get("A"), "B": raw.get("B"), "H": raw.get("H")}
     blocks.update({k: (output or {}).get(k) for k in ("C", "D", "G")})

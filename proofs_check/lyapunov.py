@@ -149,42 +149,80 @@ def check_hinf_audit(data: ResultData) -> list[Check]:
                               {"mu": mu, "gamma_certified": math.sqrt(mu)})]
 
 
-def _brl_problem(cp, data: ResultData, mu):
-    """Bounded real lemma (12) with M = K X: returns (X, t, constraints) with every block <= -t I."""
+def _balance(data: ResultData) -> np.ndarray:
+    """Diagonal state scaling ``d`` (powers of two) balancing the closed loops and H, C: the search
+    works on ``X = D X_hat D`` so that states in different units (metres, newtons) do not make the SDP
+    ill-conditioned. Only the search is scaled; the verification uses the unscaled X."""
+    import scipy.linalg
+
+    aug = [augment(data.feedback, v) for v in data.vertices]
+    acc = sum(np.abs(a.A - a.B @ data.K) + np.abs(a.H) @ np.abs(a.H).T
+              + np.abs(a.C - a.D @ data.K).T @ np.abs(a.C - a.D @ data.K) for a in aug)
+    acc = acc + 1e-12 * max(float(np.max(acc)), 1.0)
+    _, (d, _) = scipy.linalg.matrix_balance(acc, permute=False, separate=True)
+    return np.clip(d, 2.0 ** -40, 2.0 ** 40)
+
+
+def _brl_problem(cp, data: ResultData, mu, d: np.ndarray):
+    """Bounded real lemma (12) with M = K X, X = D X_hat D: returns (X, t, constraints) with every
+    block <= -t I (t measured in the scaled coordinates)."""
     aug = [augment(data.feedback, v) for v in data.vertices]
     n = aug[0].A.shape[0]
-    X, t = cp.Variable((n, n), symmetric=True), cp.Variable()
-    cons = [X >> t * np.eye(n), t >= 0]
+    Xh, t = cp.Variable((n, n), symmetric=True), cp.Variable()
+    D = np.diag(d)
+    X = D @ Xh @ D
+    cons = [Xh >> t * np.eye(n), t >= 0]
+    Di = np.diag(1.0 / d)
     for a in aug:
-        W, Z = (a.A - a.B @ data.K) @ X, (a.C - a.D @ data.K) @ X
-        blk = cp.bmat([[W + W.T, a.H, Z.T], [a.H.T, -mu * np.eye(data.p), a.G.T],
+        W = Di @ (a.A - a.B @ data.K) @ D @ Xh
+        Z = (a.C - a.D @ data.K) @ D @ Xh
+        blk = cp.bmat([[W + W.T, Di @ a.H, Z.T], [(Di @ a.H).T, -mu * np.eye(data.p), a.G.T],
                        [Z, a.G, -np.eye(data.ny)]])
         cons.append(blk << -t * np.eye(n + data.p + data.ny))
-    return X, t, cons
+    return X, Xh, t, cons
 
 
 def _sdp_hinf(data: ResultData) -> tuple[np.ndarray, float] | None:
-    """Minimize mu, then back off to 1.02 mu and maximize the margin t (a well-centred X)."""
+    """Search with Clarabel, then SCS (a candidate from either is verified the same way)."""
     try:
         import cvxpy as cp
     except ImportError:
         return None
-    mu = cp.Variable()
-    X, t, cons = _brl_problem(cp, data, mu)
-    try:
-        with warnings.catch_warnings():  # the result is verified afterwards
-            warnings.simplefilter("ignore")
-            cp.Problem(cp.Minimize(mu), cons + [t >= 1e-9]).solve(**_SOLVER)
-            if mu.value is None:
-                return None
-            mu_v = 1.02 * float(mu.value) + 1e-12
-            X, t, cons = _brl_problem(cp, data, mu_v)
-            cp.Problem(cp.Maximize(t), cons + [t <= 1.0]).solve(**_SOLVER)
-    except cp.error.SolverError:
+    for solver in ("CLARABEL", "SCS"):
+        for backoff in (1.02, 1.2, 2.0):
+            try:
+                with warnings.catch_warnings():  # the result is verified afterwards
+                    warnings.simplefilter("ignore")
+                    found = _sdp_hinf_with(cp, data, {"solver": solver}, backoff)
+            except cp.error.SolverError:
+                break
+            if found is None:
+                break
+            if all(c.passed for c in _verify(data, found[0], [("hinf", found[1])], prefix="probe")):
+                return found
+    return None
+
+
+def _sdp_hinf_with(cp, data: ResultData, opts: dict, backoff: float = 1.02
+                   ) -> tuple[np.ndarray, float] | None:
+    """Minimize mu (twice: balanced, then rescaled so that X_hat has a unit diagonal), then back off
+    to ``backoff * mu`` and maximize the margin t (a well-centred X). The certified bound is
+    ``sqrt(backoff * mu)``; a larger backoff is tried when an inaccurate solver's X does not verify."""
+    d = _balance(data)
+    for _ in range(2):
+        mu = cp.Variable()
+        X, Xh, t, cons = _brl_problem(cp, data, mu, d)
+        cp.Problem(cp.Minimize(mu), cons + [t >= 1e-9]).solve(**opts)
+        if mu.value is None or Xh.value is None:
+            return None
+        d = d * np.sqrt(np.clip(np.diag(Xh.value), 1e-300, None))
+    mu_v = backoff * float(mu.value) + 1e-12
+    X, Xh, t, cons = _brl_problem(cp, data, mu_v, d)
+    cp.Problem(cp.Maximize(t), cons + [t <= 1.0]).solve(**opts)
+    if Xh.value is None:
         return None
-    if X.value is None:
-        return None
-    return (X.value + X.value.T) / 2, mu_v
+    Xv = np.diag(d) @ Xh.value @ np.diag(d)
+    return (Xv + Xv.T) / 2, mu_v
 
 
 def check_lyapunov(data: ResultData) -> list[Check]:

@@ -16,6 +16,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ._check import Certificate, Check
 from ._data import ResultData, ResultFormatError, parse_result
 
@@ -23,12 +25,19 @@ __all__ = ["verify", "verify_file", "ResultFormatError"]
 
 
 def _guarded(family: str, run: Callable[[], list[Check]]) -> list[Check]:
-    """Run a family; a missing optional module becomes an inconclusive check, not a crash."""
+    """Run a family; a missing optional module or an unexpected error inside one family becomes an
+    inconclusive check (so the verdict can never be ``certified``), not a crash of the whole
+    verification. A malformed document still raises :class:`ResultFormatError`."""
     try:
         return run()
     except ImportError as exc:
         return [Check.from_margin(f"{family}.unavailable", family, f"{family} checks could not run",
                                   math.nan, 0.0, {"reason": f"import failed: {exc}"})]
+    except ResultFormatError:
+        raise
+    except (ArithmeticError, ValueError, TypeError, KeyError, IndexError, np.linalg.LinAlgError) as exc:
+        return [Check.from_margin(f"{family}.error", family, f"{family} checks could not be completed",
+                                  math.nan, 0.0, {"reason": f"{type(exc).__name__}: {exc}"[:500]})]
 
 
 def _controllability(data: ResultData) -> list[Check]:
