@@ -80,3 +80,25 @@ def test_verify_file(tmp_path, design):
 def test_malformed_document_raises(design, path, value, message):
     with pytest.raises(ResultFormatError, match=message):
         verify(modified(design, path, value))
+
+
+def test_error_inside_one_family_is_inconclusive_not_a_crash(design, monkeypatch):
+    import sys
+
+    verify_module = sys.modules["proofs_check.verify"]
+
+    original = verify_module._families
+
+    def broken(data, grid_points, exact):
+        fams = list(original(data, grid_points, exact))
+
+        def boom():
+            raise ValueError("injected failure inside a check family")
+
+        return [(fams[0][0], boom)] + fams[1:]
+
+    monkeypatch.setattr(verify_module, "_families", broken)
+    cert = verify(design, grid_points=200, exact=False)
+    assert cert.verdict is Verdict.INCONCLUSIVE
+    bad = [c for c in cert.checks if c.id.endswith(".error")]
+    assert len(bad) == 1 and "injected failure" in bad[0].evidence["reason"]
