@@ -25,7 +25,8 @@ test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(STAMP)
-	$(BIN)/python -m pytest benchmarks -q --benchmark-only
+	rm -f benchmarks/results/*.json
+	$(BIN)/python -m pytest benchmarks -q --benchmark-only --benchmark-json=benchmarks/results/pytest-benchmark.json
 	$(BIN)/python benchmarks/make_report.py
 
 reproduce: $(STAMP)

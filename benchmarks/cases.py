@@ -1,0 +1,111 @@
+"""One design, one setting, one record: the unit of benchmark tasks 1 and 2.
+
+Equation numbers refer to the paper in ``../shared/paper/``. A *setting* is how the LMIs of Theorems 1-2
+are solved:
+
+* ``lmifb-default``: ``synthesize(spec)`` as shipped (Clarabel with tight tolerances, two balanced
+  solves, analytic centre, SCS fallback when Clarabel fails numerically);
+* ``lmifb-clarabel``: the same pinned to Clarabel (no SCS fallback);
+* ``lmifb-clarabel-loose``: pinned to Clarabel with Clarabel's own default tolerances (1e-8) instead of
+  lmifb's 1e-9 (patched into ``lmifb._problem._solver_options``, in the forked child only);
+* ``lmifb-scs``, ``lmifb-cvxopt``: lmifb's formulation with that solver;
+* ``naive-clarabel`` (the baseline), ``naive-scs``: :mod:`naive`, a fresh unscaled cvxpy problem.
+
+Every design that comes back is certified by ``proofs_check.verify`` on its plain JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+from _capped import run_capped
+
+CAP_S = 60.0
+SETTINGS = ("lmifb-default", "lmifb-clarabel", "lmifb-clarabel-loose", "lmifb-scs", "lmifb-cvxopt",
+            "naive-clarabel", "naive-scs")
+
+
+def _loosen() -> None:
+    import lmifb._problem as problem
+
+    original = problem._solver_options
+
+    def loose(solver: str, timeout_s: float | None) -> dict[str, Any]:
+        opts = original(solver, timeout_s)
+        if solver == "CLARABEL":
+            for key in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "max_iter"):
+                opts.pop(key, None)
+        return opts
+
+    problem._solver_options = loose
+
+
+def _lmifb(spec: Any, setting: str, cap_s: float) -> tuple[Any, dict[str, Any]]:
+    from lmifb.errors import AssumptionError, InfeasibleError, SolverError
+    from lmifb.synthesis import synthesize
+
+    solver = {"lmifb-default": None, "lmifb-scs": "SCS", "lmifb-cvxopt": "CVXOPT"}.get(setting, "CLARABEL")
+    if setting == "lmifb-clarabel-loose":
+        _loosen()
+    try:
+        design = synthesize(spec, solver=solver, timeout_s=cap_s)
+    except AssumptionError as exc:
+        return None, {"status": "refused", "why": str(exc)[:160]}
+    except InfeasibleError as exc:
+        kind = "infeasible (certificate)" if exc.status in ("infeasible", "infeasible_inaccurate") \
+            else "infeasible (diagnosed after numerical failure)"
+        return None, {"status": kind, "solver_status": exc.status, "why": str(exc)[:160]}
+    except SolverError as exc:
+        return None, {"status": "numerical", "solver_status": exc.status, "why": str(exc)[:160]}
+    rep = design.solver
+    return design, {"status": "optimal", "solver_status": rep.status, "solver": rep.name,
+                    "note": rep.note, "solve_s": rep.solve_time_s, "build_s": rep.setup_time_s}
+
+
+def _naive(spec: Any, setting: str, cap_s: float) -> tuple[Any, dict[str, Any]]:
+    from naive import naive_solve
+
+    out = naive_solve(spec, "SCS" if setting == "naive-scs" else "CLARABEL", cap_s)
+    ok = out["design"] is not None
+    return out["design"], {"status": "optimal" if ok else "numerical", "solver_status": out["status"],
+                           "solve_s": out["solve_s"], "build_s": out["build_s"]}
+
+
+def certify(design: Any) -> dict[str, Any]:
+    import proofs_check
+
+    t0 = time.perf_counter()
+    cert = proofs_check.verify(json.loads(json.dumps(design.to_json())))
+    bad = [c for c in cert.checks if not c.passed]
+    why = "; ".join(f"{c.id} ({c.status.value})" for c in bad[:3])
+    return {"verdict": cert.verdict.value, "certify_s": time.perf_counter() - t0, "why": why}
+
+
+def design_record(doc: dict[str, Any], setting: str, cap_s: float = CAP_S) -> dict[str, Any]:
+    """Load ``doc``, solve it with ``setting`` and certify (in the calling process)."""
+    from lmifb.design_file import load_design
+
+    t0 = time.perf_counter()
+    spec = load_design(doc)
+    run = _naive if setting.startswith("naive") else _lmifb
+    design, rec = run(spec, setting, cap_s)
+    rec["total_s"] = time.perf_counter() - t0
+    rec["gamma"] = None if design is None else design.gamma
+    rec["verdict"] = "not-run"
+    if design is not None:
+        rec.update(certify(design))
+    return rec
+
+
+def capped_record(doc: dict[str, Any], setting: str, cap_s: float = CAP_S) -> dict[str, Any]:
+    """:func:`design_record` in a forked child killed after ``cap_s`` (+ 30 s for certification)."""
+    rec = run_capped(design_record, (doc, setting, cap_s), cap_s + 30.0)
+    if rec.get("total_s", 0.0) > cap_s and rec["status"] == "optimal":
+        rec["status"] = "optimal (over the 60 s budget)"
+    return rec
+
+
+def certified(rec: dict[str, Any]) -> bool:
+    return rec.get("verdict") == "certified" and rec.get("total_s", 1e9) <= CAP_S

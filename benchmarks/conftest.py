@@ -1,0 +1,25 @@
+"""pytest-benchmark configuration: helper modules on ``sys.path`` and :func:`save`, which writes the
+records of one task to ``results/<task>.json`` (read by ``make_report.py``).
+
+Equation numbers refer to the paper in ``../shared/paper/`` (none are used here).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+RESULTS = HERE / "results"
+
+
+def save(task: str, key: str, payload: Any) -> None:
+    """Merge ``payload`` under ``key`` into ``results/<task>.json``."""
+    RESULTS.mkdir(exist_ok=True)
+    path = RESULTS / f"{task}.json"
+    data = json.loads(path.read_text()) if path.exists() else {}
+    data[key] = payload
+    path.write_text(json.dumps(data, indent=1, default=float) + "\n")

@@ -1,0 +1,400 @@
+"""Regenerate ``docs/benchmarks.md`` and ``docs/figures/bench_*.png`` from ``benchmarks/results/*.json``.
+
+Equation numbers refer to the paper in ``../shared/paper/`` (none are used here). Run after
+``pytest benchmarks --benchmark-only`` (``make bench`` does both). Sections whose results file is missing
+say so instead of failing.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import subprocess
+import sys
+from collections import defaultdict
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+RESULTS = HERE / "results"
+DOC = ROOT / "docs" / "benchmarks.md"
+FIGS = ROOT / "docs" / "figures"
+CAP_S = 60.0
+
+sys.path.insert(0, str(HERE))
+
+
+def load(task: str) -> dict[str, Any] | None:
+    path = RESULTS / f"{task}.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def fmt(x: Any, digits: int = 3) -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, float):
+        if x != x:
+            return "–"
+        return f"{x:.{digits}g}"
+    return str(x).replace("|", "/").replace("\n", " ")
+
+
+def table(header: list[str], rows: list[list[Any]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(fmt(c) for c in r) + " |" for r in rows]
+    return out + [""]
+
+
+def pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_fig(fig: Any, name: str) -> str:
+    FIGS.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(FIGS / name, dpi=110)
+    pyplot().close(fig)
+    return f"![{name}](figures/{name})"
+
+
+def machine() -> list[str]:
+    try:
+        lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+    except OSError:
+        lscpu = ""
+    keep = ("Model name", "CPU(s):", "Thread(s) per core", "Core(s) per socket", "L3 cache")
+    lines = [line.strip() for line in lscpu.splitlines() if line.strip().startswith(keep)]
+    pkgs = []
+    for p in ("numpy", "scipy", "cvxpy", "clarabel", "scs", "cvxopt", "control", "slycot"):
+        try:
+            pkgs.append(f"{p} {version(p)}")
+        except Exception:  # noqa: BLE001
+            pkgs.append(f"{p} (not installed)")
+    return (["## Machine", "", "```", *lines, f"Python {platform.python_version()} ({platform.platform()})",
+             ", ".join(pkgs), "```", ""])
+
+
+def certified(r: dict[str, Any]) -> bool:
+    return r.get("verdict") == "certified" and r.get("total_s", 1e9) <= CAP_S
+
+
+def stop_reason(recs: list[dict[str, Any]]) -> str:
+    last = recs[-1]
+    if certified(last):
+        return "all sizes certified"
+    reason = last.get("status", "?")
+    if last.get("solver_status") and last.get("solver_status") not in reason:
+        reason += f" ({last['solver_status']})"
+    if last.get("status") == "optimal":
+        reason = f"solved, {last.get('verdict')}: {last.get('why') or ''}"
+    if last.get("wall_s", 0) > CAP_S:
+        reason += f" [wall {last['wall_s']:.0f} s > 60 s]"
+    return f"q={last['q']}: {reason}"
+
+
+# -- task 1 -------------------------------------------------------------------------------------
+
+def task1(lines: list[str]) -> list[str]:
+    data = load("synthesis")
+    lines += ["## 1. Synthesis scaling (mass-spring-damper chains)", ""]
+    if not data:
+        return lines + ["_no results (run `make bench`)_", ""]
+    lines += ["Chains of q unit masses and unit springs (damping 0.05 K), uncertain masses in [0.8, 1.2] "
+              "(2 vertices: mass q; 4: masses q, 1; 8: masses q, 1, q/2), disturbance force on mass 1, "
+              "output [d_q; 0.1 u], objective hinf, half-plane alpha = 0.02. Each design runs in a forked "
+              "child killed at 60 s (+30 s for certification); q grows 1, 2, 3, 5, 8, 10, 15, 20, 30 "
+              "and stops at the first size that is not certified within 60 s. Settings are described "
+              "in `benchmarks/cases.py`; `naive-clarabel` is the baseline (fresh unscaled cvxpy problem, "
+              "default Clarabel).", ""]
+    by_config: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
+    for key, recs in data.items():
+        setting, v, act, fb = key.split("|")
+        if recs:
+            by_config[f"{v} {act} {fb}"][setting] = recs
+    settings = sorted({s for c in by_config.values() for s in c})
+    rows = []
+    for cfg in sorted(by_config):
+        for s in settings:
+            recs = by_config[cfg].get(s)
+            if recs:
+                best = max([r["q"] for r in recs if certified(r)], default=0)
+                rows.append([cfg, s, best or "none", stop_reason(recs)])
+    lines += ["### Largest certified q and where each sweep stops", ""]
+    lines += table(["vertices / actuators / feedback", "setting", "largest certified q", "stops at"], rows)
+    lines += throughput(data)
+    lines += ["### Every design", "", "<details><summary>all records (status, gamma, times, certified, "
+              "why not)</summary>", ""]
+    rows = []
+    for key in sorted(data):
+        for r in data[key]:
+            rows.append([r["setting"], r["vertices"], r["actuators"], r["feedback"], r["q"], r["n"],
+                         r.get("status"), r.get("solver_status"), r.get("solver"), r.get("gamma"),
+                         r.get("total_s"), r.get("solve_s"), r.get("build_s"), r.get("certify_s"),
+                         r.get("verdict"), r.get("why")])
+    lines += table(["setting", "N", "act", "feedback", "q", "n", "status", "solver status", "solver",
+                    "gamma", "total s", "solve s", "build s", "certify s", "verdict", "why"], rows)
+    lines += ["</details>", ""]
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for s in settings:
+        pts = sorted((r["n"], r["total_s"]) for k, recs in data.items() if k.startswith(s + "|")
+                     and "|v2|end|state" in k for r in recs if r.get("total_s"))
+        if pts:
+            ax.plot(*zip(*pts, strict=True), marker="o", label=s)
+    ax.set(xlabel="n = 2q", ylabel="total time per design [s]", yscale="log",
+           title="2 vertices, actuator at the end, state feedback")
+    ax.legend(fontsize=7)
+    return lines + [save_fig(fig, "bench_synthesis.png"), ""]
+
+
+def throughput(data: dict[str, Any]) -> list[str]:
+    """Certified designs per second over the designs every setting attempted, per configuration group,
+    and the time ratio against the naive baseline on the designs both certified."""
+    out = ["### Certified designs per second (same run)", "",
+           "Over each configuration, the sweep of a setting contributes its certified designs and its "
+           "whole wall time (failures included). `ratio vs baseline` is the median, over designs that "
+           "both certified, of (setting wall time) / (naive-clarabel wall time).", ""]
+    groups: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
+    for key, recs in data.items():
+        setting, v, act, fb = key.split("|")
+        group = "solver comparison (v2 end state+position)" if (v, act) == ("v2", "end") and \
+            fb in ("state", "position") else None
+        groups["all 18 configurations"][setting] += recs
+        if group:
+            groups[group][setting] += recs
+    rows = []
+    for group, by_setting in groups.items():
+        base = {(r["vertices"], r["actuators"], r["feedback"], r["q"]): r
+                for r in by_setting.get("naive-clarabel", [])}
+        for s, recs in sorted(by_setting.items()):
+            if group.startswith("all") and s not in ("naive-clarabel", "lmifb-clarabel",
+                                                      "lmifb-clarabel-loose"):
+                continue
+            wall = sum(r.get("wall_s", 0.0) for r in recs)
+            n_cert = sum(certified(r) for r in recs)
+            ratios = [r["wall_s"] / b["wall_s"] for r in recs
+                      if certified(r) and (b := base.get((r["vertices"], r["actuators"], r["feedback"],
+                                                           r["q"]))) and certified(b)]
+            rows.append([group, s, len(recs), n_cert, wall, n_cert / wall if wall else None,
+                         statistics.median(ratios) if ratios else None])
+    return out + table(["group", "setting", "designs tried", "certified", "wall s",
+                        "certified / s", "ratio vs baseline"], rows)
+
+
+# -- task 2 -------------------------------------------------------------------------------------
+
+def task2(lines: list[str]) -> list[str]:
+    data = load("compleib")
+    lines += ["## 2. COMPleib mechanical examples", ""]
+    if not data:
+        return lines + ["_no results_", ""]
+    lines += ["Converter: `benchmarks/compleib.py` (data copied to `benchmarks/data/`). Two vertices: "
+              "the stiffness part A[q:, :q] scaled by 0.9 and 1.1; H = B1, C = C1, D = D12, G = D11; "
+              "objective hinf with the alpha of the table. `lmifb-default` is `synthesize(spec)` as "
+              "shipped; `naive` is the baseline of task 1 on the same design. 60 s cap per design "
+              "(forked child).", ""]
+    rows, pts = [], defaultdict(list)
+    for name, recs in data.items():
+        by_fb = defaultdict(dict)
+        for r in recs:
+            by_fb[r["feedback"]][r["setting"]] = r
+        for fb, d in by_fb.items():
+            r, b = d.get("lmifb-default", {}), d.get("naive-clarabel", {})
+            why = r.get("why") or ""
+            if r.get("wall_s", 0) > CAP_S:
+                why = f"over the 60 s budget ({r['wall_s']:.0f} s) " + why
+            rows.append([name, r.get("n"), r.get("alpha"), fb, r.get("status"), r.get("solver"),
+                         r.get("gamma"), r.get("total_s") or r.get("wall_s"), r.get("verdict"), why[:140],
+                         b.get("verdict"), b.get("wall_s")])
+            if r.get("total_s"):
+                pts[fb].append((r["n"], r["total_s"]))
+    lines += table(["example", "n", "alpha", "feedback", "status", "solver", "gamma", "time s",
+                    "certified?", "why", "naive verdict", "naive s"], rows)
+    n_cert = sum(1 for r in rows if r[8] == "certified" and (r[7] or 1e9) <= CAP_S)
+    n_base = sum(1 for r in rows if r[10] == "certified" and (r[11] or 1e9) <= CAP_S)
+    lines += [f"lmifb certified **{n_cert} of {len(rows)}** designs within 60 s; the naive baseline "
+              f"{n_base}.", ""]
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for fb, p in pts.items():
+        ax.plot(*zip(*sorted(p), strict=True), "o", label=fb)
+    ax.set(xlabel="n", ylabel="lmifb time [s]", yscale="log", title="COMPleib, lmifb default")
+    ax.legend()
+    return lines + [save_fig(fig, "bench_compleib.png"), ""]
+
+
+# -- tasks 3-7 ----------------------------------------------------------------------------------
+
+def task3(lines: list[str], targets: list[list[Any]]) -> list[str]:
+    d = (load("dpp") or {}).get("suspension")
+    lines += ["## 3. DPP re-solve (alpha sweep on the Quanser suspension)", ""]
+    if not d:
+        return lines + ["_no results_", ""]
+    ratio_problem = d["median_fresh_problem_s"] / d["median_reuse_s"]
+    ratio_synth = d["median_fresh_synthesize_s"] / d["median_reuse_s"]
+    lines += [f"{len(d['alphas'])} alphas in [2, 10], r = 48, position feedback. `reuse`: one "
+              "`LmiProblem` passed to `synthesize(spec, problem=...)` for every alpha (the region values "
+              "are cvxpy Parameters, DPP); `fresh problem`: a new `LmiProblem` per alpha, same call; "
+              "`fresh synthesize`: plain `synthesize(spec)` (two balanced solves) per alpha.", ""]
+    lines += table(["variant", "median s per design", "speed-up of reuse"],
+                   [["reuse (first solve, compiles)", d["first_reuse_s"], None],
+                    ["reuse (alphas 2..20)", d["median_reuse_s"], None],
+                    ["fresh problem", d["median_fresh_problem_s"], ratio_problem],
+                    ["fresh synthesize", d["median_fresh_synthesize_s"], ratio_synth]])
+    same = sum(1 for a, b in zip(d["reuse_gamma"], d["fresh_gamma"], strict=True)
+               if (a is None) == (b is None) and (a is None or abs(a - b) <= 1e-3 * abs(b)))
+    lines += [f"gamma of reuse and fresh problem agree (1e-3 relative, or both infeasible) on {same} of "
+              f"{len(d['alphas'])} alphas.", ""]
+    targets.append(["3: DPP re-solve >= 3x faster than a fresh problem", f"{ratio_problem:.2f}x",
+                    ratio_problem >= 3])
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for key, label in (("reuse_s", "reuse"), ("fresh_problem_s", "fresh problem"),
+                       ("fresh_synthesize_s", "fresh synthesize")):
+        ax.plot(d["alphas"], d[key], "o-", label=label)
+    ax.set(xlabel="alpha", ylabel="time per design [s]", title="Quanser suspension alpha sweep")
+    ax.legend()
+    return lines + [save_fig(fig, "bench_dpp.png"), ""]
+
+
+def task4(lines: list[str], targets: list[list[Any]]) -> list[str]:
+    d = (load("hinf") or {}).get("cases")
+    lines += ["## 4. Exact H-infinity norm: proofs_check.hinf.hinf_norm vs slycot AB13DD", ""]
+    if not d:
+        return lines + ["_no results_", ""]
+    lines += ["Random stable systems (2 inputs, 2 outputs, 3 seeds per n, spectrum shifted to "
+              "max Re = -(0.1 + U(0,1))) and chains with modal damping ~1e-3. Medians of 3 calls each; "
+              "AB13DD with tol 1e-10.", ""]
+    lines += table(["system", "n", "hinf_norm", "AB13DD", "rel. diff", "ours s", "AB13DD s", "ratio",
+                    "iterations"],
+                   [[r["system"], r["n"], r["ours"], r["ab13dd"], r["rel_diff"], r["ours_s"],
+                     r["ab13dd_s"], r["ratio"], r["iterations"]] for r in d])
+    worst = max(r["rel_diff"] for r in d)
+    slow = [r for r in d if r["ratio"] > 2]
+    out_agree = [r["system"] for r in d if r["rel_diff"] > 1e-8]
+    lines += [f"Worst relative difference {worst:.2g}" + (f"; above 1e-8: {', '.join(out_agree)}"
+                                                          if out_agree else "") + ".",
+              f"Slower than 2x AB13DD: {', '.join(r['system'] for r in slow) or 'none'}.", ""]
+    targets.append(["4: agreement 1e-8 on every system", f"worst {worst:.2g}", worst <= 1e-8])
+    targets.append(["4: within 2x of AB13DD at every n", f"worst ratio {max(r['ratio'] for r in d):.2f}",
+                    not slow])
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for kind, mark in (("random", "o"), ("chain", "s")):
+        p = [(r["n"], r["ratio"]) for r in d if r["system"].startswith(kind)]
+        ax.plot(*zip(*p, strict=True), mark, label=kind)
+    ax.axhline(2, color="k", ls="--", lw=0.8)
+    ax.set(xlabel="n", ylabel="time(hinf_norm) / time(AB13DD)", yscale="log", xscale="log")
+    ax.legend()
+    return lines + [save_fig(fig, "bench_hinf.png"), ""]
+
+
+def task5(lines: list[str]) -> list[str]:
+    d = load("grid")
+    lines += ["## 5. Gridded eigenvalues (10^4 simplex points, 4 vertices)", ""]
+    if not d:
+        return lines + ["_no results_", ""]
+    rows = [[r["n"], r["points"], r["vectorized_pps"], r["loop_pps"], r["speedup"]]
+            for r in sorted(d.values(), key=lambda r: r["n"])]
+    lines += table(["n", "points", "vectorized points/s", "Python loop points/s", "speed-up"], rows)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot([r[0] for r in rows], [r[2] for r in rows], "o-", label="np.linalg.eigvals on a stack")
+    ax.plot([r[0] for r in rows], [r[3] for r in rows], "s-", label="Python loop")
+    ax.set(xlabel="n", ylabel="points / s", yscale="log")
+    ax.legend()
+    return lines + [save_fig(fig, "bench_grid.png"), ""]
+
+
+def task6(lines: list[str]) -> list[str]:
+    d = load("exact")
+    lines += ["## 6. Exact rational LDL^T (proofs_check.exact.prove_negative_definite)", ""]
+    if not d:
+        return lines + ["_no results_", ""]
+    rows = [[r["n"], r["bits"], r["exact_s"], r["eigvalsh_s"], r["ratio"], r["status"]]
+            for r in sorted(d.values(), key=lambda r: r["n"])]
+    lines += ["One n x n negative definite block with full 53-bit float entries (an LMI (14)-like "
+              "He(A X) matrix); baseline: float `np.linalg.eigvalsh` of the same matrix.", ""]
+    lines += table(["n", "entry bits", "exact s", "eigvalsh s", "ratio", "status"], rows)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.loglog([r[0] for r in rows], [r[2] for r in rows], "o-")
+    ax.set(xlabel="n", ylabel="exact LDL^T time [s]")
+    return lines + [save_fig(fig, "bench_exact.png"), ""]
+
+
+def task7(lines: list[str], targets: list[list[Any]]) -> list[str]:
+    d = load("cli")
+    lines += ["## 7. Command line", ""]
+    if not d:
+        return lines + ["_no results_", ""]
+    base = d.get("baselines", {})
+    floor = base.get("import cvxpy, control, matplotlib", {}).get("wall_s")
+    rows = [[k, v["wall_s"], v.get("peak_rss_mb"), v["exit_code"]] for k, v in base.items()]
+    verifies = {k[len("verify "):]: v for k, v in d.items() if k.startswith("verify ")}
+    for name, v in sorted(verifies.items()):
+        rows.append([f"lmifb-verify {name} (HTML+PDF)", v["wall_s"], v.get("peak_rss_mb"),
+                     v["exit_code"]])
+    lines += ["Best of 2 runs each, `/usr/bin/time -v`. Baselines in the same run: bare interpreter "
+              "and the import floor (`import cvxpy, control, matplotlib`).", ""]
+    lines += table(["command", "wall s", "peak RSS MB", "exit code"], rows)
+    rows = [[v["command"], v["wall_s"], v.get("import_total_ms"), ", ".join(v["heavy_imports"]) or "none"]
+            for k, v in d.items() if k.startswith("startup ")]
+    lines += table(["command", "wall s", "top-level import ms (-X importtime)", "heavy imports"], rows)
+    pend = verifies.get("pendulum_position.json")
+    if pend:
+        targets.append(["7: pendulum end to end (report included) < 3 s",
+                        f"{pend['wall_s']:.2f} s (import floor {fmt(floor)} s)", pend["wall_s"] < 3])
+    rss = max((v.get("peak_rss_mb") or 0) for v in verifies.values()) if verifies else None
+    targets.append(["7: peak RSS < 400 MB (every example)", f"max {fmt(rss)} MB", rss is not None and rss < 400])
+    heavy = [v for k, v in d.items() if k.startswith("startup ") and v["heavy_imports"]]
+    targets.append(["7: `lmifb --help` / `lmifb schema` import no cvxpy/control/matplotlib",
+                    "clean" if not heavy else "imports heavy packages", not heavy])
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    names = sorted(verifies)
+    ax.barh(names, [verifies[n]["wall_s"] for n in names])
+    ax.axvline(3, color="k", ls="--", lw=0.8)
+    ax.set(xlabel="lmifb-verify wall time [s]")
+    return lines + [save_fig(fig, "bench_cli.png"), ""]
+
+
+PROFILE = Path(__file__).resolve().parent / "PROFILES.md"
+
+
+def main() -> int:
+    lines = ["# Benchmarks", "", "Generated by `make bench` (`benchmarks/make_report.py` from "
+             "`benchmarks/results/*.json`); do not edit by hand. Times are medians where repeated; "
+             "every result is stated against a baseline measured in the same run. The machine has 2 "
+             "cores and is noisy.", ""]
+    lines += machine()
+    targets: list[list[Any]] = []
+    body: list[str] = []
+    task1(body)
+    task2(body)
+    task3(body, targets)
+    task4(body, targets)
+    task5(body)
+    task6(body)
+    task7(body, targets)
+    lines += ["## Targets", ""]
+    lines += table(["target", "measured", "met"],
+                   [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets])
+    lines += body
+    if PROFILE.exists():
+        lines += [PROFILE.read_text().strip(), ""]
+    DOC.write_text("\n".join(lines) + "\n")
+    print(f"wrote {DOC.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

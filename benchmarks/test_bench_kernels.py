@@ -1,0 +1,25 @@
+"""Tasks 3-6: DPP re-solve, exact H-infinity norm vs AB13DD, gridded eigenvalues, exact LDL^T."""
+
+from __future__ import annotations
+
+import kernels
+import pytest
+from conftest import save
+
+
+def test_dpp_sweep(benchmark):
+    save("dpp", "suspension", benchmark.pedantic(kernels.dpp_sweep, rounds=1, iterations=1))
+
+
+def test_hinf_vs_ab13dd(benchmark):
+    save("hinf", "cases", benchmark.pedantic(kernels.hinf_cases, rounds=1, iterations=1))
+
+
+@pytest.mark.parametrize("n", [5, 20, 60])
+def test_grid_eigs(benchmark, n):
+    save("grid", str(n), benchmark.pedantic(kernels.grid_eigs, args=(n,), rounds=1, iterations=1))
+
+
+@pytest.mark.parametrize("n", [5, 11, 21, 41])
+def test_exact_ldl(benchmark, n):
+    save("exact", str(n), benchmark.pedantic(kernels.exact_ldl, args=(n,), rounds=1, iterations=1))
