@@ -116,7 +116,8 @@ class Expression:
         self.source = source
         self._fn = _compile(tree, frozenset(names))
         self.names_used = frozenset(
-            n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in _CONSTANTS)
+            n.id for n in ast.walk(tree)
+            if isinstance(n, ast.Name) and n.id not in _CONSTANTS and n.id not in _FUNCTIONS)
 
     def evaluate(self, env: Mapping[str, Any]) -> Any:
         """Value for ``env`` (floats or numpy arrays, broadcast); raises ExpressionError if not finite."""
@@ -125,6 +126,8 @@ class Expression:
                 value = self._fn(env)
         except (FloatingPointError, ZeroDivisionError, OverflowError):
             raise ExpressionError(f"{self.source!r} cannot be evaluated (division by zero or overflow)") from None
+        except ExpressionError as exc:   # name the entry: "exponent ... is too large" alone does not
+            raise ExpressionError(f"{self.source!r}: {exc}") from None
         arr = np.asarray(value, dtype=float)
         if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > MAX_MAGNITUDE):
             raise ExpressionError(f"{self.source!r} does not evaluate to a finite number")
