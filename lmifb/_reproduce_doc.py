@@ -159,7 +159,7 @@ def comparison_table(summary, key: str, ours_file: str, paper_file: str, docs) -
     scenario = "square-road-0.02m" if suspension else "nonlinear-release-pi/4-nominal"
     rows = ["| quantity | paper (printed) | paper's K, checked here | ours |", "|---|---|---|---|",
             f"| K | {PAPER[key]['K']} | {g(paper['K'][0], 6)} | {g(ours['K'][0], 6)} |",
-            f"| γ, Theorem 1 bound | {PAPER[key]['gamma']} | BRL-certified for our output: "
+            f"| γ, Theorem 1 bound | {PAPER[key]['gamma']} | BRL-certified for this output: "
             f"{g(paper.get('gamma_brl_audit'))} | {g(ours.get('gamma_lmi'))} |",
             f"| exact ‖T‖∞, worst vertex | – | {g(paper.get('hinf_norm_vertices'))} | "
             f"{g(ours.get('hinf_norm_vertices'))} |"]
@@ -353,10 +353,11 @@ def audit_section(summary) -> str:
                 f"`{cid}` (margin {g(m)})" for cid, m in entry["failed_margins"].items()) + "."]
         if entry.get("gamma_brl_audit") is not None:
             lines += ["", f"H∞ (audit): the bounded real lemma (12) with M = K X is verified for "
-                      f"γ = {g(entry['gamma_brl_audit'])} on our output zs − zus (a quadratic bound over the "
+                      f"γ = {g(entry['gamma_brl_audit'])} on the example's output (a quadratic bound over the "
                       f"polytope); the exact norm at the worst vertex is {g(entry['hinf_norm_vertices'])}. "
-                      f"The paper's γ cannot be checked as such: its output is not stated, and in audit mode "
-                      f"the gain carries no γ claim."]
+                      f"The paper does not state its output, and in audit mode the gain carries no γ claim; "
+                      f"with the output that reproduces the paper's γ in synthesis, this is the bound the "
+                      f"published gain itself achieves."]
         parts.append("\n".join(lines))
     return "\n\n".join(parts)
 

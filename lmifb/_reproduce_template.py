@@ -67,11 +67,12 @@ The candidate whose γ comes closest to the paper's is $closest_outputs. This st
 the paper's performance output is the measured vector itself: y = d = [zs − zus; zus − zr] (Eq. (17)
 writes y = d) for position feedback, and the velocities for velocity feedback -- which also explains
 the 20-fold gap between the paper's two γ (a velocity per road velocity is a much larger gain than a
-displacement per road velocity). The shipped examples keep the **suspension travel zs − zus**
-(C = [1 0 0 0]): it is the quantity an active suspension must keep inside its stroke, it is a measured
-position, it has no feedthrough from u (D = 0, so one output serves both augmented systems unchanged),
-and the same output for both designs makes their γ comparable, which the paper's two γ are not. To
-reproduce the paper's γ, set `output.C` to the row pair above.
+displacement per road velocity). The shipped examples therefore use these outputs: **y = d** for
+position feedback (C = [[1 0 0 0], [0 1 0 0]]) and **y = [dzs; dzus]** for velocity feedback
+(C = [[0 0 1 0], [0 0 0 1]]), both with D = 0 (one output serves both augmented systems unchanged).
+With them our synthesis gives the paper's γ (tables B.3, B.4). The two γ are not comparable with each
+other (different outputs); for a single engineering output, the suspension travel zs − zus (first row)
+is the quantity an active suspension must keep inside its stroke.
 
 ### B.3 Position feedback, α = 8, r = 48 (Figs. 15, 16, 23)
 
@@ -105,7 +106,7 @@ the closed-loop poles against the region at the vertices, on a polytope grid and
 parameter box, the exact equivalence of the realized controller, and searches and verifies a common
 Lyapunov matrix for LMIs (14)-(15) with M = K X (family `lyapunov`). For the suspension (objective hinf)
 the gain carries no γ, so what is certified is the bound √μ that the bounded real lemma (12) proves for
-this K on our output zs − zus, not the paper's γ. Margins are as the checker reports them; regions and
+this K on the example's output (y = d for position, y = [dzs; dzus] for velocity). Margins are as the checker reports them; regions and
 tolerances are the paper's and the checker's defaults.
 
 $audit_section

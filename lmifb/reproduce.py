@@ -46,11 +46,11 @@ VARIANTS = ["pendulum_upright_position.json", "mimo_building_position.json", "mi
 
 # Performance outputs tried for the suspension (the paper does not state its own), Eqs. (61)-(62).
 SUSPENSION_OUTPUTS = {
-    "suspension travel zs - zus (shipped)": {"C": [[1, 0, 0, 0]], "D": [[0]], "G": [[0]]},
+    "suspension travel zs - zus": {"C": [[1, 0, 0, 0]], "D": [[0]], "G": [[0]]},
     "body position zs - zr": {"C": [[1, 1, 0, 0]], "D": [[0]], "G": [[0]]},
     "tire deflection zus - zr": {"C": [[0, 1, 0, 0]], "D": [[0]], "G": [[0]]},
-    "[travel; tire deflection]": {"C": [[1, 0, 0, 0], [0, 1, 0, 0]], "D": [[0], [0]], "G": [[0], [0]]},
-    "velocities [dzs; dzus]": {"C": [[0, 0, 1, 0], [0, 0, 0, 1]], "D": [[0], [0]], "G": [[0], [0]]},
+    "[travel; tire deflection] = d (shipped, position)": {"C": [[1, 0, 0, 0], [0, 1, 0, 0]], "D": [[0], [0]], "G": [[0], [0]]},
+    "velocities [dzs; dzus] (shipped, velocity)": {"C": [[0, 0, 1, 0], [0, 0, 0, 1]], "D": [[0], [0]], "G": [[0], [0]]},
     "body acceleration zs''": {"C": [["-ks/Ms", 0, "-bs/Ms", "bs/Ms"]], "D": [["1/Ms"]], "G": [[0]]},
 }
 
