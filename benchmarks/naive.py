@@ -19,7 +19,7 @@ def naive_solve(spec: Any, solver: str = "CLARABEL", timeout_s: float | None = N
     import cvxpy as cp
 
     from lmifb.augment import augment
-    from lmifb.realize import realize, split_gain
+    from lmifb.realization import realize, split_gain
     from lmifb.result import Design, SolverReport
 
     t0 = time.perf_counter()

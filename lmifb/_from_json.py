@@ -12,7 +12,7 @@ import numpy as np
 from ._parametric import build_parametric, compile_matrix
 from .errors import DesignFileError
 from .model import MATRICES, PlantVertex, PolytopicPlant
-from .realize import RealizedController
+from .realization import RealizedController
 from .result import RESULT_SCHEMA, Design, SolverReport
 from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
 

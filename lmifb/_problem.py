@@ -244,8 +244,9 @@ def _stat_time(problem: Any) -> float:
 
 def _solver_options(solver: str, timeout_s: float | None) -> dict[str, Any]:
     if solver == "CLARABEL":
-        opts: dict[str, Any] = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9,
-                                "max_iter": 300}
+        # Clarabel's default tolerances (1e-8): tightening them to 1e-9 turns many easy problems into
+        # 'optimal_inaccurate'. The strictness margin epsilon (1e-6) is what certifies, not the gap.
+        opts: dict[str, Any] = {"max_iter": 400}
         if timeout_s:
             opts["time_limit"] = float(timeout_s)
         return opts

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .model import MATRICES, PlantVertex, PolytopicPlant
-from .realize import RealizedController
+from .realization import RealizedController
 from .spec import DesignSpec, Feedback
 
 RESULT_SCHEMA = "lmifb/result/v1"

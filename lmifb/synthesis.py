@@ -8,7 +8,7 @@ Equation numbers refer to the paper in ``../shared/paper/``. The pipeline, each 
 3. :class:`lmifb._problem.LmiProblem` — LMIs (12), (14)-(16) with explicit strictness margins;
 4. :func:`_self_check` — the solver's "optimal" is not trusted: every LMI is re-evaluated at the
    returned point; a violated LMI is a :class:`SolverError`, never a success;
-5. :func:`lmifb.realize.realize` — position-only / velocity-only controller.
+5. :func:`lmifb.realization.realize` — position-only / velocity-only controller.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from .augment import augment
 from .errors import InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
 from .model import PlantVertex
-from .realize import realize, split_gain
+from .realization import realize, split_gain
 from .result import Design, SolverReport
 from .spec import DesignSpec, Objective, Region
 

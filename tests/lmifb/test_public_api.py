@@ -44,9 +44,6 @@ def test_loading_a_design_is_light() -> None:
     assert out.stdout.strip() == ""
 
 
-@pytest.mark.xfail(strict=True, reason="bug: lmifb.realize is shadowed by the submodule lmifb.realize once "
-                                       "any module imports it (e.g. lmifb.result), so lmifb.realize is "
-                                       "a module, not the function listed in __all__")
 def test_realize_is_the_function_after_submodule_import() -> None:
     code = ("import lmifb, lmifb.result; print(callable(lmifb.realize), type(lmifb.realize).__name__)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -1,4 +1,4 @@
-"""Tests of lmifb.realize: the position-only (Eqs. (27)-(34)) and velocity-only (Eqs. (35)-(41), Fig. 5)
+"""Tests of lmifb.realization: the position-only (Eqs. (27)-(34)) and velocity-only (Eqs. (35)-(41), Fig. 5)
 controllers are exactly equivalent to the designed full-state loop ``A_aug - B_aug K``.
 
 Equation numbers refer to the paper in ``../shared/paper/``. The realized closed loop is assembled here
@@ -20,7 +20,7 @@ from strategies import gains, mechanical_plants
 
 from lmifb import AssumptionError, Feedback, audit, plant_from_vertices
 from lmifb._loops import loop_matrices
-from lmifb.realize import design_to_realized, realize, realized_to_design, split_gain
+from lmifb.realization import design_to_realized, realize, realized_to_design, split_gain
 from lmifb.spec import DesignSpec
 
 FREQUENCIES = (0.0, 0.3, 1.0, 7.0, 60.0)

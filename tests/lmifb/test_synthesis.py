@@ -281,10 +281,6 @@ def test_synthesis_of_a_benign_plant_succeeds() -> None:
     _check_design(lmifb.synthesize(_benign_spec(Region(alpha=0.2), Objective.MIN_GAIN), solver="CLARABEL"))
 
 
-@pytest.mark.xfail(strict=True, raises=SolverError,
-                   reason="bug: CLARABEL ends 'optimal_inaccurate' on a benign 4-state, 2-vertex plant for "
-                          "min-gain with alpha=0.2, radius=20 (alpha alone solves); without solver= the SCS "
-                          "fallback then takes ~1 min per design")
 def test_synthesis_of_a_benign_plant_with_a_disk() -> None:
     spec = _benign_spec(Region(alpha=0.2, radius=20), Objective.MIN_GAIN)
     _check_design(lmifb.synthesize(spec, solver="CLARABEL"))
