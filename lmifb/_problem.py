@@ -47,6 +47,30 @@ def state_scaling(vertices: tuple[PlantVertex, ...]) -> np.ndarray:
     return np.clip(scale, 1e-6, 1e6)
 
 
+def riccati_scaling(vertices: tuple[PlantVertex, ...]) -> np.ndarray | None:
+    """Scaling ``t_i = sqrt(X_ii)`` from an LQR-like Lyapunov matrix of the first vertex.
+
+    ``X = P^{-1}`` with ``P`` the stabilizing solution of ``A'P + PA - P B B' P + Q = 0``
+    (``Q = C'C`` plus a small multiple of the identity, each term normalized): a Lyapunov matrix of a
+    stabilized loop has the magnitudes the LMI solution will need, in whatever units the states are,
+    so this starting point is insensitive to the units (metres vs millimetres) that defeat balancing.
+    """
+    v = vertices[0]
+    n = v.A.shape[0]
+    C = v.C if v.C.size else np.zeros((0, n))
+    Q = C.T @ C / max(np.linalg.norm(C, 2) ** 2, 1e-300) + 1e-3 * np.eye(n)
+    try:
+        P = scipy.linalg.solve_continuous_are(v.A, v.B, Q, np.eye(v.B.shape[1]))
+        X = np.linalg.inv(0.5 * (P + P.T))
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    d = np.sqrt(np.clip(np.diag(X), 1e-300, None))
+    if not np.all(np.isfinite(d)):
+        return None
+    t = d / np.exp(np.mean(np.log(d)))
+    return np.clip(t, 1e-8, 1e8)
+
+
 def scale_vertex(v: PlantVertex, t: np.ndarray, xi: float = 1.0) -> PlantVertex:
     """``A_hat = T^-1 A T``, ``B_hat = T^-1 B``, ``H_hat = T^-1 H / sqrt(xi)``, ``C_hat = C T sqrt(xi)``.
 
@@ -87,7 +111,8 @@ class LmiProblem:
     """LMIs (12), (14)-(16) at every design vertex, stated once; solve it for any region values."""
 
     def __init__(self, vertices: tuple[PlantVertex, ...], objective: Objective, families: list[str],
-                 epsilon: float = 1e-6, scaling: bool = True, t: np.ndarray | None = None) -> None:
+                 epsilon: float = 1e-6, scaling: bool = True, t: np.ndarray | None = None,
+                 xi_factor: float = 1.0) -> None:
         import cvxpy as cp
 
         t0 = time.perf_counter()
@@ -95,7 +120,7 @@ class LmiProblem:
             self.t = np.asarray(t, dtype=float)
         else:
             self.t = state_scaling(vertices) if scaling else np.ones(vertices[0].A.shape[0])
-        self.xi = output_scaling(vertices, self.t) if scaling and "hinf" in families else 1.0
+        self.xi = (output_scaling(vertices, self.t) * xi_factor) if scaling and "hinf" in families else 1.0
         scaled = tuple(scale_vertex(v, self.t, self.xi) for v in vertices)
         self.s = max(1.0, max(np.linalg.norm(v.A, 2) for v in scaled))
         self.objective, self.families, self.epsilon = objective, list(families), epsilon

@@ -19,7 +19,7 @@ from dataclasses import replace
 import numpy as np
 
 from ._controllability import check_preconditions
-from ._problem import LmiProblem, RawSolution
+from ._problem import LmiProblem, RawSolution, riccati_scaling
 from .augment import augment
 from .errors import InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
@@ -94,6 +94,10 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
     eps, scaling = spec.solver.epsilon, spec.solver.scaling
     first = LmiProblem(vertices, spec.objective, families, eps, scaling)
     raw = first.solve(spec.region, solver, timeout, backoff=0.0 if scaling else 0.01)
+    if scaling and raw.status != "optimal":
+        # also on 'infeasible': an infeasibility certificate found in badly scaled coordinates can be
+        # numerical; a truly infeasible problem stays infeasible in every scaling.
+        first, raw = _retry_scalings(spec, vertices, families, solver, timeout, first, raw)
     if not scaling or raw.status != "optimal" or first.X.value is None:
         return first, raw
     d = np.sqrt(np.clip(np.diag(first.X.value), 1e-12, None)) * first.t
@@ -106,6 +110,29 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
     return second, RawSolution(raw2.status, raw2.X, raw2.M, raw2.mu, raw2.objective_value,
                                raw.solve_time_s + raw2.solve_time_s, raw.setup_time_s + raw2.setup_time_s,
                                solver)
+
+
+def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
+                    solver: str, timeout: float | None, first: LmiProblem, raw: RawSolution
+                    ) -> tuple[LmiProblem, RawSolution]:
+    """Other starting scalings when the balanced one fails numerically: balancing cannot see the scale
+    of augmented states that couple only through ``B_aug`` (e.g. a plant in millimetres with forces in
+    newtons), and the H-inf output scaling ``xi`` may be off by orders of magnitude. The first
+    'optimal' wins; the answer is self-checked and certified like any other."""
+    starts = [None, riccati_scaling(vertices)]
+    for t in starts:
+        for factor in ((1e-3, 1e3) if t is None else (1.0, 1e-3, 1e3)):
+            if "hinf" not in families and factor != 1.0:
+                continue
+            try:
+                retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True,
+                                   t=t, xi_factor=factor)
+            except ValueError:
+                continue
+            again = retry.solve(spec.region, solver, timeout, backoff=0.0)
+            if again.status == "optimal":
+                return retry, again
+    return first, raw
 
 
 def audit(spec: DesignSpec) -> Design:

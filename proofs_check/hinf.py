@@ -289,7 +289,9 @@ def _vertex_checks(i, system, gamma, rtol, prefix):
         f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: ||T_wz||_inf < gamma (Theorem 1, LMI (12))",
         (gamma - exact.value) / gamma, tol, ev)
     # Certify an upper bound with room above the rtol bracket, so agreement is decidable.
-    upper = exact.value * (1 + _GRID_SLACK * rtol)
+    # The room must exceed the evaluation error of sigma_max(G(jw)) (tol_eval), or a grid that found
+    # the peak exactly -- the good case -- would be undecidable.
+    upper = exact.value * (1 + max(_GRID_SLACK * rtol, 10.0 * tol_eval))
     found = level_test(*system, upper)[0] if upper > 0 else 0.0
     if upper > 0:
         margin = (upper - max(grid.value, found)) / upper

@@ -60,26 +60,45 @@ def equation_candidates(data: ResultData) -> list[tuple[str, np.ndarray]]:
 
 
 def _sdp_region(data: ResultData, families) -> np.ndarray | None:
-    """Maximize t with every analysis LMI <= -t I, X >= t I, trace X = n (cvxpy, optional)."""
+    """Maximize t with every analysis LMI <= -t I, X_hat >= t I, trace X_hat = n (cvxpy, optional).
+
+    The search runs in balanced coordinates ``X = D X_hat D`` (then once more with ``D`` refined so
+    that ``X_hat`` has a unit diagonal), so that the units of the states do not decide whether a
+    Lyapunov matrix is found; the candidate is verified unscaled."""
     try:
         import cvxpy as cp
     except ImportError:
         return None
-    loops = _closed_loops(data)
+    d = _balance(data)
+    X = None
+    for _ in range(2):
+        found = _sdp_region_scaled(cp, data, families, d)
+        if found is None:
+            break
+        X, Xh = found
+        d = d * np.sqrt(np.clip(np.diag(Xh), 1e-300, None))
+    return None if X is None else _normalized(X)
+
+
+def _sdp_region_scaled(cp, data: ResultData, families, d: np.ndarray):
+    loops = [(A * d[None, :]) / d[:, None] for A in _closed_loops(data)]   # D^-1 A D
     n = loops[0].shape[0]
-    X, t = cp.Variable((n, n), symmetric=True), cp.Variable()
-    cons = [cp.trace(X) == n, X >> t * np.eye(n)]
+    Xh, t = cp.Variable((n, n), symmetric=True), cp.Variable()
+    cons = [cp.trace(Xh) == n, Xh >> t * np.eye(n)]
     for A in loops:
-        W = A @ X
+        W = A @ Xh
         for name, p in families:
-            cons.append(_sdp_block(cp, name, p, W, X) << -t * np.eye(_sdp_size(name, n)))
+            cons.append(_sdp_block(cp, name, p, W, Xh) << -t * np.eye(_sdp_size(name, n)))
     try:
         with warnings.catch_warnings():  # the result is verified below, inaccuracy is harmless
             warnings.simplefilter("ignore")
             cp.Problem(cp.Maximize(t), cons).solve(**_SOLVER)
     except cp.error.SolverError:
         return None
-    return None if X.value is None else _normalized(X.value)
+    if Xh.value is None:
+        return None
+    Xv = (Xh.value + Xh.value.T) / 2
+    return Xv * d[:, None] * d[None, :], Xv
 
 
 def _sdp_size(name: str, n: int) -> int:
