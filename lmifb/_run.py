@@ -107,10 +107,7 @@ def render_files(doc: dict[str, Any], html: bool, pdf: bool) -> dict[str, bytes]
     if html or pdf:
         import reports
 
-        if html:
-            files["report.html"] = reports.render_html(doc).encode("utf-8")
-        if pdf:
-            files["report.pdf"] = reports.render_pdf(doc)
+        files.update(reports.render_reports(doc, html=html, pdf=pdf))
     return files
 
 

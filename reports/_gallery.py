@@ -65,3 +65,22 @@ def close_all(found: list[tuple[str, Any]]) -> None:
     """Close the figures once they are serialized."""
     for _, fig in found:
         figures.close(fig)
+
+
+def rendered_figures(result: dict[str, Any], svg: bool, png: bool
+                     ) -> tuple[list[dict[str, Any]], list[str]]:
+    """Build every figure once and serialize it to SVG and/or PNG (150 dpi).
+
+    Returns ``([{"caption", "svg", "png", "aspect"}], notes)``; the figures are closed.
+    """
+    found, notes = report_figures(result)
+    out = []
+    try:
+        for caption, fig in found:
+            out.append({"caption": caption,
+                        "svg": figures.figure_to_svg(fig) if svg else None,
+                        "png": figures.figure_to_png(fig, 150) if png else None,
+                        "aspect": fig.get_figheight() / fig.get_figwidth()})
+    finally:
+        close_all(found)
+    return out, notes

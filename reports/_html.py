@@ -46,27 +46,25 @@ def scoped_svg(svg: str, prefix: str) -> str:
     return svg
 
 
-def render_html(result: dict[str, Any]) -> str:
+def render_html(result: dict[str, Any], rendered: tuple[list[dict[str, Any]], list[str]] | None = None
+                ) -> str:
     """Render a results document as one self-contained HTML page.
 
     Parameters
     ----------
     result : dict
         A results document (``docs/results-format.md``) with its ``certificate`` (or null).
+    rendered : tuple, optional
+        Figures already serialized by :func:`reports._gallery.rendered_figures` (so that the HTML and
+        the PDF report draw each figure once).
 
     Returns
     -------
     str
         HTML with inline CSS and inline SVG figures; no scripts, no external resources.
     """
-    from reports.figures import figure_to_svg
-
     view = _content.build(result)
-    found, notes = _gallery.report_figures(result)
-    try:
-        svgs = [{"caption": caption, "svg": scoped_svg(figure_to_svg(fig), f"f{i}-")}
-                for i, (caption, fig) in enumerate(found)]
-    finally:
-        _gallery.close_all(found)
+    found, notes = rendered or _gallery.rendered_figures(result, svg=True, png=False)
+    svgs = [{"caption": f["caption"], "svg": scoped_svg(f["svg"], f"f{i}-")} for i, f in enumerate(found)]
     template = _environment().get_template("report.html.j2")
     return template.render(view=view, figures=svgs, figure_notes=notes)

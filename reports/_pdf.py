@@ -213,28 +213,25 @@ def _controller_section(pdf: Any, c: dict[str, Any]) -> None:
     _paragraph(pdf, f"Default: {c['init_default']}", 8.5, _MUTED)
 
 
-def render_pdf(result: dict[str, Any]) -> bytes:
+def render_pdf(result: dict[str, Any], rendered: tuple[list[dict[str, Any]], list[str]] | None = None
+               ) -> bytes:
     """Render a results document as a PDF report.
 
     Parameters
     ----------
     result : dict
         A results document (``docs/results-format.md``) with its ``certificate`` (or null).
+    rendered : tuple, optional
+        Figures already serialized by :func:`reports._gallery.rendered_figures`.
 
     Returns
     -------
     bytes
         The PDF file: the same sections as :func:`reports.render_html`, figures as PNG.
     """
-    from reports.figures import figure_to_png
-
     view = _content.build(result)
-    found, notes = _gallery.report_figures(result)
-    try:
-        pngs = [(caption, figure_to_png(fig, 150), fig.get_figheight() / fig.get_figwidth())
-                for caption, fig in found]
-    finally:
-        _gallery.close_all(found)
+    found, notes = rendered or _gallery.rendered_figures(result, svg=False, png=True)
+    pngs = [(f["caption"], f["png"], f["aspect"]) for f in found]
     h = view["header"]
     pdf = _document(f"{h['verdict']} — {h['name']}", f"lmifb design report · {h['name']} · {h['verdict']}")
     pdf.add_page()

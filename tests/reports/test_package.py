@@ -12,7 +12,7 @@ import reports
 
 def test_all_is_sorted_and_public():
     assert reports.__all__ == sorted(reports.__all__)
-    assert set(reports.__all__) == {"render_html", "render_pdf"}
+    assert set(reports.__all__) == {"render_html", "render_pdf", "render_reports"}
     assert all(callable(getattr(reports, name)) for name in reports.__all__)
 
 
@@ -34,3 +34,23 @@ def test_rendering_never_imports_lmifb_or_proofs_check():
     out = subprocess.run([sys.executable, "-c", code, here, tests], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_render_reports_draws_once_and_matches_the_single_renderers(pendulum_result, monkeypatch):
+    import io
+
+    import pypdf
+
+    from reports import _gallery
+
+    calls = []
+    original = _gallery.report_figures
+    monkeypatch.setattr(_gallery, "report_figures", lambda r: calls.append(1) or original(r))
+    files = reports.render_reports(pendulum_result)
+    assert len(calls) == 1 and set(files) == {"report.html", "report.pdf"}
+    html = files["report.html"].decode()
+    for check in pendulum_result["certificate"]["checks"]:
+        assert check["id"] in html
+    text = "".join(p.extract_text() for p in pypdf.PdfReader(io.BytesIO(files["report.pdf"])).pages)
+    assert pendulum_result["certificate"]["verdict"].replace("-", " ").upper() in text.upper()
+    assert set(reports.render_reports(pendulum_result, pdf=False)) == {"report.html"}
