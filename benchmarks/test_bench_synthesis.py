@@ -27,15 +27,27 @@ def test_solver_comparison(benchmark, config, setting):
 
 @pytest.mark.parametrize("name", list(compleib.examples()))
 def test_compleib(benchmark, name):
+    n = compleib.examples()[name]["n"]
+
     def run():
         out = []
-        for fb in compleib.FEEDBACKS:
+        # n >= 40: state feedback with lmifb first; if that is not certified within the budget,
+        # the other feedbacks and the baseline are skipped (recorded as such) to bound `make bench`.
+        order = ("state", "position", "velocity") if n >= 40 else compleib.FEEDBACKS
+        skip = False
+        for fb in order:
             doc = compleib.design_dict(name, fb)
             for setting in ("lmifb-default", "naive-clarabel"):
-                rec = cases.capped_record(doc, setting)
-                rec.update(example=name, n=compleib.examples()[name]["n"], feedback=fb, setting=setting,
-                           alpha=compleib.ALPHA[name])
+                if skip or (n >= 40 and setting == "naive-clarabel"):
+                    rec = {"status": "skipped", "verdict": "not-run",
+                           "why": "n >= 40 and the first design exceeded the 60 s budget" if skip
+                           else "baseline not run for n >= 40 (budget of make bench)"}
+                else:
+                    rec = cases.capped_record(doc, setting)
+                rec.update(example=name, n=n, feedback=fb, setting=setting, alpha=compleib.ALPHA[name])
                 out.append(rec)
+            if n >= 40 and not cases.certified(out[-2]):
+                skip = True
         return out
 
     save("compleib", name, benchmark.pedantic(run, rounds=1, iterations=1))
