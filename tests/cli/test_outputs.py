@@ -295,4 +295,4 @@ def test_omitted_output_block_is_written_as_zero_expressions(tmp_path):
     res = run_cli([write_design(tmp_path, doc), "--out", tmp_path / "out", *FAST])
     assert res.code == 0, res.err
     expressions = json.loads((tmp_path / "out" / "results.json").read_text())["plant"]["parametric"]["expressions"]
-    assert expressions["G"] == [["0.0"]]
+    assert expressions["G"] == [["0.0"]] * len(doc["output"]["C"])   # ny x p zeros, p = 1
