@@ -196,10 +196,10 @@ def test_renderer_failure_keeps_the_previous_outputs(tmp_path, certified_folder,
 
     out, manifest = _previous_run(tmp_path, certified_folder)
 
-    def broken(doc):
+    def broken(doc, *args, **kwargs):
         raise RuntimeError("renderer exploded")
 
-    monkeypatch.setattr(reports, "render_html", broken)
+    monkeypatch.setattr(reports, "render_reports", broken)
     res = run_cli([EXAMPLES / "pendulum_velocity.json", "--out", out, "--no-pdf", "--no-simulate"])
     assert res.code == 3 and "renderer exploded" in res.err and "Traceback" not in res.err
     assert (out / "MANIFEST.json").read_bytes() == manifest and _outputs.is_complete(out)
