@@ -3,11 +3,9 @@
 Equation numbers refer to the paper in ``../shared/paper/``. A *setting* is how the LMIs of Theorems 1-2
 are solved:
 
-* ``lmifb-default``: ``synthesize(spec)`` as shipped (Clarabel with tight tolerances, two balanced
-  solves, analytic centre, SCS fallback when Clarabel fails numerically);
+* ``lmifb-default``: ``synthesize(spec)`` as shipped (Clarabel at its own tolerances, balanced then
+  rescaled solves, analytic centre, retry scalings, SCS fallback when Clarabel fails numerically);
 * ``lmifb-clarabel``: the same pinned to Clarabel (no SCS fallback);
-* ``lmifb-clarabel-loose``: pinned to Clarabel with Clarabel's own default tolerances (1e-8) instead of
-  lmifb's 1e-9 (patched into ``lmifb._problem._solver_options``, in the forked child only);
 * ``lmifb-scs``, ``lmifb-cvxopt``: lmifb's formulation with that solver;
 * ``naive-clarabel`` (the baseline), ``naive-scs``: :mod:`naive`, a fresh unscaled cvxpy problem.
 
@@ -23,23 +21,8 @@ from typing import Any
 from _capped import run_capped
 
 CAP_S = 60.0
-SETTINGS = ("lmifb-default", "lmifb-clarabel", "lmifb-clarabel-loose", "lmifb-scs", "lmifb-cvxopt",
-            "naive-clarabel", "naive-scs")
-
-
-def _loosen() -> None:
-    import lmifb._problem as problem
-
-    original = problem._solver_options
-
-    def loose(solver: str, timeout_s: float | None) -> dict[str, Any]:
-        opts = original(solver, timeout_s)
-        if solver == "CLARABEL":
-            for key in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "max_iter"):
-                opts.pop(key, None)
-        return opts
-
-    problem._solver_options = loose
+SETTINGS = ("lmifb-default", "lmifb-clarabel", "lmifb-scs", "lmifb-cvxopt", "naive-clarabel",
+            "naive-scs")
 
 
 def _lmifb(spec: Any, setting: str, cap_s: float) -> tuple[Any, dict[str, Any]]:
@@ -47,8 +30,6 @@ def _lmifb(spec: Any, setting: str, cap_s: float) -> tuple[Any, dict[str, Any]]:
     from lmifb.synthesis import synthesize
 
     solver = {"lmifb-default": None, "lmifb-scs": "SCS", "lmifb-cvxopt": "CVXOPT"}.get(setting, "CLARABEL")
-    if setting == "lmifb-clarabel-loose":
-        _loosen()
     try:
         design = synthesize(spec, solver=solver, timeout_s=cap_s)
     except AssumptionError as exc:

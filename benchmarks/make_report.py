@@ -175,8 +175,7 @@ def throughput(data: dict[str, Any]) -> list[str]:
         base = {(r["vertices"], r["actuators"], r["feedback"], r["q"]): r
                 for r in by_setting.get("naive-clarabel", [])}
         for s, recs in sorted(by_setting.items()):
-            if group.startswith("all") and s not in ("naive-clarabel", "lmifb-clarabel",
-                                                      "lmifb-clarabel-loose"):
+            if group.startswith("all") and s not in ("naive-clarabel", "lmifb-clarabel"):
                 continue
             wall = sum(r.get("wall_s", 0.0) for r in recs)
             n_cert = sum(certified(r) for r in recs)

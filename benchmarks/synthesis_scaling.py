@@ -15,8 +15,8 @@ from chains import chain_design
 
 Q_VALUES = (1, 2, 3, 5, 8, 10, 15, 20, 30)
 MIN_Q = {2: 1, 4: 2, 8: 3}
-GRID_SETTINGS = ("naive-clarabel", "lmifb-clarabel", "lmifb-clarabel-loose")
-SOLVER_SETTINGS = ("naive-clarabel", "lmifb-default", "lmifb-clarabel", "lmifb-clarabel-loose",
+GRID_SETTINGS = ("naive-clarabel", "lmifb-clarabel")
+SOLVER_SETTINGS = ("naive-clarabel", "lmifb-default", "lmifb-clarabel",
                    "lmifb-scs", "lmifb-cvxopt", "naive-scs")
 SOLVER_CONFIGS = ((2, "end", "state"), (2, "end", "position"))
 

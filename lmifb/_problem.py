@@ -276,8 +276,9 @@ def _solver_options(solver: str, timeout_s: float | None) -> dict[str, Any]:
             opts["time_limit"] = float(timeout_s)
         return opts
     if solver == "SCS":
-        opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 200000}
-        if timeout_s:
-            opts["time_limit_secs"] = float(timeout_s)
+        # SCS is the fallback: first-order, rarely accurate enough to certify, so it gets a bounded
+        # effort (at most 30 s, or the caller's timeout) rather than the 20-60 s it can spend.
+        opts = {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 20000,
+                "time_limit_secs": float(min(timeout_s, 30.0) if timeout_s else 30.0)}
         return opts
     return {}

@@ -18,7 +18,7 @@ import kernels  # noqa: E402
 import synthesis_scaling  # noqa: E402
 
 
-@pytest.mark.parametrize("setting", ["naive-clarabel", "lmifb-clarabel", "lmifb-clarabel-loose"])
+@pytest.mark.parametrize("setting", ["naive-clarabel", "lmifb-clarabel"])
 def test_chain_sweep_smallest(setting):
     (rec,) = synthesis_scaling.sweep(2, "end", "state", setting, q_values=(1,))
     assert rec["q"] == 1 and rec["setting"] == setting
