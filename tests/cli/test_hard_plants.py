@@ -96,7 +96,7 @@ def test_lightly_damped_chain(tmp_path, feedback):
 
 @pytest.mark.slow
 def test_twenty_state_chain(tmp_path):
-    """Measured (position and velocity alike): ~110 s, CLARABEL fails, the SCS fallback ends
+    """Measured (position and velocity alike): ~10 s, CLARABEL fails, the SCS fallback ends
     'optimal_inaccurate', exit 3 inconclusive."""
     res, payload = _outcome(tmp_path, design("long-chain", long_chain(), "position"), timeout="200")
     assert res.code in (0, 1, 3), res.err
