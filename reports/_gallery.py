@@ -77,8 +77,12 @@ def rendered_figures(result: dict[str, Any], svg: bool, png: bool
     out = []
     try:
         for caption, fig in found:
-            out.append({"caption": caption,
-                        "svg": figures.figure_to_svg(fig) if svg else None,
+            svg_text = figures.figure_to_svg(fig) if svg else None
+            if svg:
+                # the layout was solved by the first save; freeze it so the second one does not
+                # re-run the (expensive) constrained-layout solver
+                fig.set_layout_engine("none")
+            out.append({"caption": caption, "svg": svg_text,
                         "png": figures.figure_to_png(fig, 150) if png else None,
                         "aspect": fig.get_figheight() / fig.get_figwidth()})
     finally:
