@@ -274,17 +274,20 @@ def run_report(args: Any) -> int:
         doc = _read_results(args.results)
     except DesignFileError as exc:
         return _input_error(exc, args.results)
-    if doc.get("certificate") is None:
-        doc["certificate"] = certify(doc)
+    import proofs_check
+
+    try:
+        proofs_check.parse_result(doc)          # a malformed document is bad input, not a crash
+        if doc.get("certificate") is None:
+            doc["certificate"] = certify(doc)
+    except proofs_check.ResultFormatError as exc:
+        _log(f"{args.results}: {exc}")
+        return BAD_INPUT
     out = Path(args.out) if args.out else Path(args.results).parent
     try:
         import reports
 
-        for name, data in ((("report.html", None) if args.no_html else ("report.html", "html")),
-                           (("report.pdf", None) if args.no_pdf else ("report.pdf", "pdf"))):
-            if data is None:
-                continue
-            blob = reports.render_html(doc).encode() if data == "html" else reports.render_pdf(doc)
+        for name, blob in reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf).items():
             _atomic_file(out / name, blob)
     except OSError as exc:
         _log(f"{out}: cannot write report: {exc.strerror or exc}")
