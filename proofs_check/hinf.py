@@ -203,6 +203,13 @@ def level_test(A, B, C, D, gamma: float) -> tuple[float, float]:
                                                                                gamma))]))
     pts = np.concatenate([0.5 * (cand[:-1] + cand[1:]), cand])
     s = sigma_max(A, B, C, D, pts)
+    if cand.size > 1:
+        # The crossings come from eigenvalues of the Hamiltonian, whose imaginary parts can be off
+        # when ||H|| is large (a stiff closed loop): the midpoint may then miss a sharp peak that lies
+        # between them. A golden-section search on every bracket finds it; its values are sigma_max
+        # at actual frequencies, so they can only raise the lower bound.
+        ref_pts, ref_s = _golden_refine(A, B, C, D, cand[:-1], cand[1:], iterations=40)
+        pts, s = np.concatenate([pts, ref_pts]), np.concatenate([s, ref_s])
     j = int(np.argmax(s))
     return float(s[j]), float(pts[j])
 
