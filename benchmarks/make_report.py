@@ -367,6 +367,7 @@ def task7(lines: list[str], targets: list[list[Any]]) -> list[str]:
 
 
 PROFILE = Path(__file__).resolve().parent / "PROFILES.md"
+NOTES = Path(__file__).resolve().parent / "NOTES.md"
 
 
 def main() -> int:
@@ -387,6 +388,8 @@ def main() -> int:
     lines += ["## Targets", ""]
     lines += table(["target", "measured", "met"],
                    [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets])
+    if NOTES.exists():
+        lines += ["", NOTES.read_text().strip(), ""]
     lines += body
     if PROFILE.exists():
         lines += [PROFILE.read_text().strip(), ""]
