@@ -2,14 +2,17 @@
 
 Equation numbers refer to the paper in ``../shared/paper/``. Steps, each with its inverse:
 
-* **scale** (:func:`state_scaling`): ``x = T x_hat`` with a diagonal ``T`` from balancing the vertex
-  matrices, and LMIs divided by ``s = max_i ||A_hat_i||``. A congruence with ``T^{-1}`` maps every LMI of the
-  scaled problem onto the original one, so ``X = T X_hat T``, ``M = M_hat T`` (``K = K_hat T^{-1}``).
+* **scale** (:func:`state_scaling`, or a given ``t``): ``x = T x_hat`` with a diagonal ``T`` from
+  balancing the vertex matrices, an H-inf output scaling ``xi`` (:func:`output_scaling`), and region LMIs
+  divided by ``s = max_i ||A_hat_i||``. A congruence maps every LMI of the scaled problem onto the
+  original one, so ``X = xi T X_hat T``, ``M = xi M_hat T`` (``K = K_hat T^{-1}``).
+  :func:`riccati_scaling` is a second starting point used by the synthesis when balancing fails.
 * **state** (:class:`LmiProblem`): common ``X``, ``M`` over the vertices; each LMI ``<= -eps I`` with an
   explicit margin ``eps`` larger than the solver tolerance; ``X >= eps I`` (``X >= I`` for ``min-gain``
   and ``feasible``, whose LMIs are homogeneous in ``(X, M)``).
-* **solve** (:meth:`LmiProblem.solve`): the region values are ``cp.Parameter`` s, so a sweep over alpha
-  or r re-uses the compiled problem (DPP).
+* **solve** (:meth:`LmiProblem.solve`): phase 1 reaches the optimum; phase 2 moves to the analytic centre
+  of {objective <= (1 + backoff) optimum} (kept only if it is at least as good a certificate). The
+  region values are ``cp.Parameter`` s, so a sweep over alpha or r re-uses the compiled problems (DPP).
 """
 
 from __future__ import annotations
