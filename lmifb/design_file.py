@@ -31,6 +31,7 @@ from ._parametric import (
 )
 from .errors import AssumptionError, DesignFileError
 from .model import MATRICES, PolytopicPlant, plant_from_vertices
+from .scenarios import validate_scenarios
 from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
 
 DESIGN_SCHEMA = "lmifb/design/v1"
@@ -188,8 +189,6 @@ def _simulation_problems(sims: list[Any], plant: PolytopicPlant, has_u_max: bool
                          ) -> list[tuple[str, str]]:
     if not sims:
         return []
-    from .simulate import validate_scenarios
-
     par = plant.parametric
     return validate_scenarios(sims, n=plant.n, m=plant.m, p=plant.p,
                               parameter_names=set(par.parameters) if par else set(),

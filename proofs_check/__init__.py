@@ -6,15 +6,20 @@ Equation numbers refer to the paper in ``../shared/paper/``. Entry points: :func
 
 from ._check import Certificate, Check, Status, Verdict
 from ._data import ResultData, ResultFormatError, parse_result
+from .augment import closed_loop
+from .hinf import HinfNorm, hinf_norm
 from .verify import verify, verify_file
 
 __all__ = [
     "Certificate",
     "Check",
+    "HinfNorm",
     "ResultData",
     "ResultFormatError",
     "Status",
     "Verdict",
+    "closed_loop",
+    "hinf_norm",
     "parse_result",
     "verify",
     "verify_file",

@@ -17,7 +17,8 @@ from hypothesis import HealthCheck, settings
 _TESTS = Path(__file__).resolve().parent
 # Test modules are imported with --import-mode=importlib (test files in different folders may share a
 # basename), so the folders that hold shared helpers (strategies.py, _fixtures.py) go on sys.path here.
-for _folder in [_TESTS, *sorted(p for p in _TESTS.iterdir() if p.is_dir() and not p.name.startswith((".", "_")))]:
+for _folder in [_TESTS, *sorted(p for p in _TESTS.rglob("*") if p.is_dir()
+                                 and not any(part.startswith((".", "_")) for part in p.relative_to(_TESTS).parts))]:
     if str(_folder) not in sys.path:
         sys.path.insert(0, str(_folder))
 

@@ -1,19 +1,112 @@
-"""Validation of simulation scenarios (the ``simulations`` list of a design file).
+"""Validation of simulation scenarios (the ``simulations`` list of a design file) and their disturbances.
 
 Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
 Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback). The scenarios
 reproduce Section V: the pendulum, nonlinear model (55), released at pi/4; the Quanser suspension,
 Eqs. (61)-(62), on a 0.02 m square road, open loop until 6 s, and on a 1 -> 10 Hz chirp over 25 s.
 Every problem is reported as ``(json_path, message)``; nothing is raised here.
+
+The scenario format belongs to the design core: :mod:`lmifb.design_file` validates the scenarios of a
+design file with :func:`validate_scenarios`, and :mod:`lmifb.simulation` runs validated scenarios.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from lmifb._expr import Expression, ExpressionError
-from lmifb._signals import _is_number, validate_disturbance
+from ._expr import Expression, ExpressionError
+
+MAX_BREAKPOINTS = 100_000
+
+_KEYS: dict[str, tuple[frozenset[str], frozenset[str]]] = {
+    # type: (required keys besides "type", optional keys)
+    "none": (frozenset(), frozenset()),
+    "square": (frozenset({"amplitude", "frequency"}), frozenset({"offset"})),
+    "sine": (frozenset({"amplitude", "frequency"}), frozenset()),
+    "chirp": (frozenset({"amplitude", "f0", "f1", "duration"}), frozenset()),
+    "steps": (frozenset({"times", "values"}), frozenset()),
+}
+
+
+def is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _channel_problems(value: Any, p: int, path: str) -> list[tuple[str, str]]:
+    if is_number(value):
+        return []
+    if isinstance(value, list) and len(value) == p and all(is_number(v) for v in value):
+        return []
+    return [(path, f"expected a finite number or a list of p = {p} finite numbers, got {value!r}")]
+
+
+def _positive_problems(spec: Mapping[str, Any], key: str, path: str, *, strict: bool = True):
+    value = spec[key]
+    if not is_number(value) or value < 0 or (strict and value == 0):
+        bound = "> 0" if strict else ">= 0"
+        return [(f"{path}.{key}", f"must be a finite number {bound}, got {value!r}")]
+    return []
+
+
+def _steps_problems(spec: Mapping[str, Any], p: int, path: str) -> list[tuple[str, str]]:
+    times, values = spec["times"], spec["values"]
+    if not isinstance(times, list) or not all(is_number(t) and t >= 0 for t in times):
+        return [(f"{path}.times", "must be a list of finite numbers >= 0")]
+    problems = []
+    if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+        problems.append((f"{path}.times", "must be strictly increasing"))
+    if not isinstance(values, list) or len(values) != len(times):
+        return problems + [(f"{path}.values", f"must be a list with one entry per time ({len(times)})")]
+    for k, value in enumerate(values):
+        problems += _channel_problems(value, p, f"{path}.values[{k}]")
+    return problems
+
+
+def validate_disturbance(raw: Any, *, p: int, duration: float | None, path: str) -> list[tuple[str, str]]:
+    """Every problem of a ``disturbance`` object as ``(json_path, message)``; empty when valid.
+
+    Parameters
+    ----------
+    raw : Any
+        The ``disturbance`` value of a scenario.
+    p : int
+        Number of disturbance channels of the plant.
+    duration : float or None
+        Simulated time span, used to bound the number of square-wave edges (None: not checked).
+    path : str
+        JSON path of ``raw``.
+    """
+    if not isinstance(raw, dict):
+        return [(path, "must be an object with a 'type'")]
+    kind = raw.get("type")
+    if kind not in _KEYS:
+        return [(f"{path}.type", f"unknown disturbance type {kind!r} (allowed: {', '.join(_KEYS)})")]
+    if kind != "none" and p == 0:
+        return [(f"{path}.type", f"the plant has no disturbance input (p = 0); only 'none' is allowed, not {kind!r}")]
+    required, optional = _KEYS[kind]
+    problems = [(f"{path}.{key}", f"unknown key for a {kind!r} disturbance")
+                for key in sorted(set(raw) - required - optional - {"type"})]
+    missing = sorted(required - set(raw))
+    problems += [(f"{path}.{key}", f"required for a {kind!r} disturbance") for key in missing]
+    if missing:
+        return problems
+    for key in ("amplitude", "offset"):
+        if key in raw:
+            problems += _channel_problems(raw[key], p, f"{path}.{key}")
+    if kind in ("square", "sine"):
+        problems += _positive_problems(raw, "frequency", path)
+    if kind == "chirp":
+        problems += _positive_problems(raw, "f0", path, strict=False)
+        problems += _positive_problems(raw, "f1", path, strict=False)
+        problems += _positive_problems(raw, "duration", path)
+    if kind == "steps":
+        problems += _steps_problems(raw, p, path)
+    if (kind == "square" and not problems and duration is not None
+            and 2.0 * raw["frequency"] * duration > MAX_BREAKPOINTS):
+        problems.append((f"{path}.frequency", f"more than {MAX_BREAKPOINTS} square-wave edges in the run"))
+    return problems
 
 MAX_SAMPLES = 100_000
 REQUIRED = ("name", "duration", "initial_state")
@@ -29,7 +122,7 @@ def model_names(n: int, m: int, p: int, parameter_names: Sequence[str]) -> froze
 
 
 def _number_problems(value: Any, path: str, *, low: float, strict: bool) -> list[tuple[str, str]]:
-    if not _is_number(value) or value < low or (strict and value == low):
+    if not is_number(value) or value < low or (strict and value == low):
         bound = f"> {low:g}" if strict else f">= {low:g}"
         return [(path, f"must be a finite number {bound}, got {value!r}")]
     return []
@@ -53,7 +146,7 @@ def _parameter_problems(value: Any, path: str, names: Sequence[str],
         where = f"{path}.{name}"
         if name not in names:
             problems.append((where, f"unknown parameter (known: {', '.join(sorted(names)) or 'none'})"))
-        elif not _is_number(number):
+        elif not is_number(number):
             problems.append((where, f"must be a finite number, got {number!r}"))
         elif box is not None and name in box and not box[name][0] <= number <= box[name][1]:
             low, high = box[name]
@@ -96,13 +189,13 @@ def _scenario_problems(scenario: Any, path: str, *, n: int, m: int, p: int,
         problems += _number_problems(duration, f"{path}.duration", low=0.0, strict=True)
     state = scenario.get("initial_state")
     if "initial_state" in scenario and (not isinstance(state, list) or len(state) != n
-                                        or not all(_is_number(v) for v in state)):
+                                        or not all(is_number(v) for v in state)):
         problems.append((f"{path}.initial_state", f"must be a list of n = {n} finite numbers, got {state!r}"))
     if "plant_parameters" in scenario:
         problems += _parameter_problems(scenario["plant_parameters"], f"{path}.plant_parameters",
                                         parameter_names, context.get("parameter_box"),
                                         context.get("vertex_count"))
-    valid_duration = duration if _is_number(duration) and duration > 0 else None
+    valid_duration = duration if is_number(duration) and duration > 0 else None
     if "disturbance" in scenario:
         problems += validate_disturbance(scenario["disturbance"], p=p, duration=valid_duration,
                                          path=f"{path}.disturbance")

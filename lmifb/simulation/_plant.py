@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from lmifb._expr import Expression, ExpressionError, parse_entry
-from lmifb._scenario import CORNER_WORDS, model_names
-from lmifb._sim_loops import ControllerData, PlantModel
 from lmifb.errors import DesignFileError
+from lmifb.expressions import Expression, ExpressionError, parse_entry
+from lmifb.scenarios import CORNER_WORDS, model_names
+
+from ._integrator import ControllerData, PlantModel
 
 LINEARITY_TOL = 1e-9
 

@@ -2,7 +2,7 @@
 
 Equation numbers refer to the paper in ``../shared/paper/``. In-process runs capture stdout and stderr
 with :func:`contextlib.redirect_stdout` (the CLI resolves ``sys.stdout`` at call time) and restore the
-SIGTERM handler that :func:`lmifb.cli._guarded` installs, so the test process is left as it was.
+SIGTERM handler that :func:`lmifb.cli._commands._guarded` installs, so the test process is left as it was.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 EXAMPLES = ROOT / "examples"
 BIN = Path(sys.executable).parent
 FAST = ["--no-pdf", "--no-html", "--no-simulate"]

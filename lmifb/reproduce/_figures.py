@@ -1,7 +1,7 @@
 """PNG figures of the reproduction, one per figure of Section V of the paper (Figs. 7-12, 15-18, 23-24).
 
 Equation numbers refer to the paper in ``../shared/paper/``. Every curve is simulation data produced by
-:mod:`lmifb.simulate` inside :mod:`lmifb.reproduce`: our design (solid) beside the paper's published
+:mod:`lmifb.simulation` inside :mod:`lmifb.reproduce`: our design (solid) beside the paper's published
 gain (audit example, orange), the realized position-only / velocity-only controller in the loop. The
 pendulum runs use the nonlinear model (55); the suspension runs Eqs. (61)-(62) at both vertices of
 ``M_s``. matplotlib is imported lazily, with the Agg canvas (no display needed).

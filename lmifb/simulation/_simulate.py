@@ -10,7 +10,7 @@ selected plant point it integrates the realized controller (``controller``: ``Ac
 and, independently, the full-state design loop on the augmented system (``gain.K``), and reports the
 largest difference between them; for linear plants the two coincide up to the solver tolerance (this is
 the exact equivalence of Eqs. (27)-(34) and (35)-(41)). How discontinuous road profiles are handled
-without differentiating them is derived in :mod:`lmifb._sim_loops`.
+without differentiating them is derived in :mod:`lmifb.simulation._integrator`.
 """
 
 from __future__ import annotations
@@ -20,17 +20,18 @@ from typing import Any
 
 import numpy as np
 
-from lmifb import _sim_loops as loops
-from lmifb._scenario import validate_scenarios
-from lmifb._signals import Signal
-from lmifb._sim_metrics import run_metrics
-from lmifb._sim_plant import controller_data, parameter_box, plant_models, u_limits
 from lmifb.errors import DesignFileError
+from lmifb.scenarios import validate_scenarios
+
+from . import _integrator as loops
+from ._metrics import run_metrics
+from ._plant import controller_data, parameter_box, plant_models, u_limits
+from ._signals import Signal
 
 SCHEMA = "lmifb/simulation/v1"
 DIGITS = 10  # significant digits kept in the JSON output (differences are computed before rounding)
 
-__all__ = ["SCHEMA", "simulate", "validate_scenarios"]
+__all__ = ["SCHEMA", "simulate"]
 
 
 def _defaults(scenario: Mapping[str, Any], e_nonzero: bool) -> dict[str, Any]:
@@ -183,7 +184,7 @@ def _absolute_positions(setup, data) -> list[list[float]] | None:
     return _rows(np.linalg.solve(ctrl.S, data["x"][: ctrl.q] - ctrl.E @ data["omega"]))
 
 
-def _run(scenario, setup, point, grid, limits) -> dict[str, Any]:
+def _simulate_point(scenario, setup, point, grid, limits) -> dict[str, Any]:
     """One plant point: open loop until switch-on, then both loops; JSON-ready output."""
     start, duration = float(scenario["closed_loop_from"]), float(scenario["duration"])
     signal = Signal.from_json(scenario["disturbance"], setup.plant.p)
@@ -221,7 +222,7 @@ def simulate(result: dict, scenario: dict, *, path: str = "$.scenario") -> dict:
         Plain results document: ``plant`` (dimensions, ``S``, ``E``, vertices, optional parametric
         expressions), ``gain.K``, ``controller`` (``kind``, ``Ac Bc Cc Dc``), ``design.limits``.
     scenario : dict
-        One scenario (see :func:`validate_scenarios` for the keys; defaults: box centre, no disturbance,
+        One scenario (see :func:`lmifb.scenarios.validate_scenarios` for the keys; defaults: box centre, no disturbance,
         ``closed_loop_from`` 0, no saturation, linear plant, "paper" initialization, 2000 samples).
     path : str
         JSON path used in error messages.
@@ -248,6 +249,6 @@ def simulate(result: dict, scenario: dict, *, path: str = "$.scenario") -> dict:
     runs = []
     for point, plant in plant_models(result, full, position_mode, path):
         setup = loops.LoopSetup(plant, ctrl, position_mode, u_max)
-        runs.append(_run(full, setup, point, grid, limits))
+        runs.append(_simulate_point(full, setup, point, grid, limits))
     return {"schema": SCHEMA, "name": full["name"], "scenario": full, "runs": runs}
 

@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from lmifb import reproduce
+from lmifb.reproduce import run as reproduce
 
 FIGURES = ["fig07", "fig08", "fig09", "fig10", "fig11", "fig12", "fig15", "fig16", "fig17", "fig18",
            "fig23", "fig24"]
@@ -59,7 +59,7 @@ def test_shorten_scales_every_time_span():
 
 
 def test_open_loop_document_applies_no_input():
-    from lmifb.simulate import simulate
+    from lmifb.simulation import simulate
 
     raw = reproduce.read_example("quanser_suspension_position.json", low_res=True)
     doc = reproduce.run_design_file(raw, simulate_and_certify=False)["doc"]

@@ -1,29 +1,22 @@
-"""Command line: ``lmifb-verify DESIGN.json`` (the CI gate) and ``lmifb <subcommand>``.
+"""The parsers and the two entry points: ``lmifb-verify DESIGN.json`` (the CI gate) and ``lmifb COMMAND``.
 
-Equation numbers refer to the paper in ``../shared/paper/``. This module only parses arguments and maps
-outcomes to exit codes; :mod:`lmifb._run` does the work. Exit codes:
-
-====  ==========================================================================================
-0     certified: every proofs_check check passed
-1     not certified: a check failed, or the LMIs are infeasible
-2     bad input or usage: invalid JSON, schema violation, refused plant (e.g. det(A) = 0 for
-      velocity feedback)
-3     inconclusive: solver inaccurate or failed, time-out, a margin floating point cannot resolve
-4     outputs could not be written (the verdict is still printed)
-====  ==========================================================================================
+Equation numbers refer to the paper cited in README.md. This module parses arguments, dispatches to
+:mod:`lmifb.cli._run` (which does the work) and turns what escapes into an outcome; the exit codes are
+the table of :mod:`lmifb.cli._outcomes`.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import signal
 import sys
+import traceback
+from collections.abc import Callable
+from typing import Any
 
-EXIT_CODES = """exit codes:
-  0  certified (every check passed)
-  1  not certified (a check failed, or the LMIs are infeasible)
-  2  bad input or usage (invalid JSON, schema violation, refused plant)
-  3  inconclusive (solver inaccurate/failed, time-out, unresolvable margin)
-  4  outputs could not be written (the verdict is still printed)"""
+from ._outcomes import Outcome, exit_code, exit_code_help
 
 SOLVERS = ["CLARABEL", "SCS", "CVXOPT", "MOSEK"]
 
@@ -45,7 +38,7 @@ def verify_parser() -> argparse.ArgumentParser:
         prog="lmifb-verify", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Design the robust controller of DESIGN.json (or audit its gain), certify it with "
                     "the independent checker proofs_check, and write results.json, controller.mat, "
-                    "report.html and report.pdf.", epilog=EXIT_CODES)
+                    "report.html and report.pdf.", epilog=exit_code_help())
     _verify_arguments(p)
     return p
 
@@ -53,7 +46,7 @@ def verify_parser() -> argparse.ArgumentParser:
 def main_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="lmifb", formatter_class=argparse.RawDescriptionHelpFormatter,
                                 description="Robust LMI control of uncertain mechanical systems with "
-                                            "position-only or velocity-only feedback.", epilog=EXIT_CODES)
+                                            "position-only or velocity-only feedback.", epilog=exit_code_help())
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _verify_arguments(sub.add_parser("run", help="same as lmifb-verify"))
     d = sub.add_parser("design", help="synthesize (or audit) and write results.json, without certifying")
@@ -99,10 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     return _guarded(handler, args)
 
 
-def _guarded(handler, args: argparse.Namespace) -> int:  # type: ignore[no-untyped-def]
-    import signal
-
-    def _term(signum, frame):  # type: ignore[no-untyped-def]
+def _guarded(handler: Callable[[Any], int], args: argparse.Namespace) -> int:
+    def _term(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, _term)
@@ -110,17 +101,13 @@ def _guarded(handler, args: argparse.Namespace) -> int:  # type: ignore[no-untyp
         return int(handler(args))
     except KeyboardInterrupt:
         print("interrupted: no partial output was left behind", file=sys.stderr)
-        return 130
+        return exit_code(Outcome.INTERRUPTED)
     except Exception as exc:  # noqa: BLE001 - a bug must still end with a verdict, not a traceback
         return _internal_error(args, exc)
 
 
 def _internal_error(args: argparse.Namespace, exc: Exception) -> int:
     """Exit 3 (nothing was certified) with a one-line message; LMIFB_DEBUG=1 shows the traceback."""
-    import json
-    import os
-    import traceback
-
     where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
     at = f" at {os.path.basename(where.filename)}:{where.lineno}" if where else ""
     message = (f"internal error{at}: {type(exc).__name__}: {exc} -- this is a bug in lmifb, "
@@ -128,11 +115,8 @@ def _internal_error(args: argparse.Namespace, exc: Exception) -> int:
     if os.environ.get("LMIFB_DEBUG"):
         traceback.print_exception(exc, file=sys.stderr)
     print(message, file=sys.stderr)
+    code = exit_code(Outcome.INCONCLUSIVE)
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps({"verdict": "inconclusive", "exit_code": 3, "error": message,
-                                     "checks": []}) + "\n")
-    return 3
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+        sys.stdout.write(json.dumps({"verdict": Outcome.INCONCLUSIVE.value, "exit_code": code,
+                                     "error": message, "checks": []}) + "\n")
+    return code

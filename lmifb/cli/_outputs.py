@@ -1,6 +1,8 @@
-"""Writing the output folder atomically: all files or none, never a mix.
+"""The one output writer: every file lmifb writes goes through here, atomically.
 
-Equation numbers refer to the paper in ``../shared/paper/``. Every file is written into a temporary
+Equation numbers refer to the paper cited in README.md. An output folder is written all files or none,
+never a mix (:func:`write_output_folder`); a single file (``lmifb report``, ``lmifb simulate``) is
+replaced in one step (:func:`write_file_atomically`). Every file of a folder is written into a temporary
 sibling folder, flushed and fsynced, a ``MANIFEST.json`` (names, sizes, SHA-256) is written last, and the
 folder is swapped into place with ``os.replace``. A crash, Ctrl-C or SIGTERM leaves either the previous
 complete set or the new complete set; a folder without a manifest is incomplete by definition.
@@ -95,6 +97,18 @@ def _swap_into_place(tmp: Path, out: Path) -> None:
         os.replace(old, out)
         raise
     shutil.rmtree(old, ignore_errors=True)
+
+
+def write_file_atomically(path: Path, data: bytes) -> None:
+    """Replace ``path`` by ``data`` in one step: a reader sees the old file or the new one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        _write_file(tmp, data)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def is_complete(out: Path) -> bool:

@@ -1,17 +1,17 @@
 """Reproduce Section V of the paper: designs, audits of the published gains, simulations, figures.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback).
+Equation numbers refer to the paper cited in README.md.
 
 ``python -m lmifb.reproduce --out docs/figures [--low-res] [--doc docs/reproduction.md]`` (``make
 reproduce``) runs every shipped example the way ``lmifb-verify`` does -- design (or audit), the design
 file's simulations, certification by :mod:`proofs_check` -- plus the open-loop chirp runs of Figs. 23-24
 and the suspension performance-output alternatives; then writes the PNG figures corresponding to
 Figs. 7-12, 15-18 and 23-24, ``summary.json`` (machine readable) and ``docs/reproduction.md`` (from the
-template in :mod:`lmifb._reproduce_doc`). Every number in the document comes from this run.
+template in :mod:`lmifb.reproduce._template`). Every number in the document comes from this run.
 
-Like the CLI this is a wiring script: it may import :mod:`proofs_check`; matplotlib is imported lazily
-by :mod:`lmifb._reproduce_figures`. ``--low-res`` shortens every simulated time span (factor
+Like the CLI this is a wiring script: it uses the public APIs of the design core, of
+:mod:`lmifb.simulation`, of :mod:`proofs_check` and the outcome table of :mod:`lmifb.cli`; matplotlib is
+imported lazily by :mod:`lmifb.reproduce._figures`. ``--low-res`` shortens every simulated time span (factor
 :data:`LOW_RES_FACTOR`), caps the samples and skips the output alternatives, so CI exercises the whole
 path in seconds.
 """
@@ -27,11 +27,19 @@ from typing import Any
 
 import numpy as np
 
-from .errors import AssumptionError, DesignFileError, InfeasibleError, LmifbError
+import proofs_check
+from lmifb.cli import exit_code, outcome_of
+from lmifb.design_file import load_design, read_json_file
+from lmifb.errors import InfeasibleError, LmifbError
+from lmifb.pipeline import design
+from lmifb.simulation import simulate
+
+from ._document import render_document
+from ._figures import write_figures
 
 LOW_RES_FACTOR = 0.3
 LOW_RES_SAMPLES = 300
-EXAMPLES_DIR = Path(__file__).resolve().parent / "examples"
+EXAMPLES_DIR = Path(__file__).resolve().parents[1] / "examples"
 
 # (key, our design file, audit file with the paper's published gain)
 PAPER_PAIRS = [
@@ -54,13 +62,8 @@ SUSPENSION_OUTPUTS = {
     "body acceleration zs''": {"C": [["-ks/Ms", 0, "-bs/Ms", "bs/Ms"]], "D": [["1/Ms"]], "G": [[0]]},
 }
 
-_EXIT = {"certified": 0, "not-certified": 1, "inconclusive": 3}
-
-
 def read_example(name: str, low_res: bool) -> dict[str, Any]:
     """The design file ``examples/<name>`` as plain JSON, shortened when ``low_res``."""
-    from .design_file import read_json_file
-
     raw = read_json_file(EXAMPLES_DIR / name)
     return shorten(raw) if low_res else raw
 
@@ -84,24 +87,24 @@ def run_design_file(raw: dict[str, Any], *, simulate_and_certify: bool = True) -
 
     Returns ``{"doc": results document or None, "exit_code", "verdict", "error"}``.
     """
-    from . import _run
-    from .design_file import load_design
-    from .pipeline import design
-
     try:
         doc = design(load_design(raw)).to_json()
-    except (DesignFileError, AssumptionError) as exc:
-        return {"doc": None, "exit_code": 2, "verdict": "bad-input", "error": str(exc)}
-    except InfeasibleError as exc:
-        return {"doc": None, "exit_code": 1, "verdict": "not-certified", "error": f"infeasible: {exc}"}
     except LmifbError as exc:
-        return {"doc": None, "exit_code": 3, "verdict": "inconclusive", "error": str(exc)}
+        outcome = outcome_of(exc)
+        error = f"infeasible: {exc}" if isinstance(exc, InfeasibleError) else str(exc)
+        return {"doc": None, "exit_code": exit_code(outcome), "verdict": outcome.value, "error": error}
     if not simulate_and_certify:
         return {"doc": doc, "exit_code": None, "verdict": None, "error": None}
-    doc["simulations"] = _run.simulate_all(doc)
-    doc["certificate"] = _run.certify(doc)
+    doc["simulations"] = simulate_scenarios(doc)
+    doc["certificate"] = proofs_check.verify(json.loads(json.dumps(doc))).to_json()
     verdict = doc["certificate"]["verdict"]
-    return {"doc": doc, "exit_code": _EXIT[verdict], "verdict": verdict, "error": None}
+    return {"doc": doc, "exit_code": exit_code(verdict), "verdict": verdict, "error": None}
+
+
+def simulate_scenarios(doc: dict[str, Any]) -> list[dict[str, Any]] | None:
+    """Every run of every scenario of the design, or None when it has none (as ``lmifb-verify``)."""
+    scenarios = doc["design"].get("scenarios") or []
+    return [run for sc in scenarios for run in simulate(doc, sc)["runs"]] if scenarios else None
 
 
 def open_loop_document(doc: dict[str, Any]) -> dict[str, Any]:
@@ -117,8 +120,6 @@ def open_loop_document(doc: dict[str, Any]) -> dict[str, Any]:
 
 def open_loop_runs(doc: dict[str, Any], raw: dict[str, Any]) -> list[dict[str, Any]]:
     """Open-loop runs of every chirp scenario of ``raw`` (same plant points, same road)."""
-    from .simulate import simulate
-
     runs = []
     for scenario in raw.get("simulations") or []:
         if (scenario.get("disturbance") or {}).get("type") != "chirp":
@@ -141,18 +142,14 @@ def closed_loop_poles(doc: dict[str, Any]) -> list[list[list[float]]]:
 
 def hinf_at_vertices(doc: dict[str, Any]) -> float | None:
     """Largest exact H-infinity norm over the vertices (proofs_check's level-set method), or None."""
-    from proofs_check._data import parse_result
-    from proofs_check.augment import closed_loop
-    from proofs_check.hinf import hinf_norm
-
     plant = doc["plant"]
     if not plant["p"] or not plant["ny"]:
         return None
-    data = parse_result(json.loads(json.dumps(doc)))
+    data = proofs_check.parse_result(json.loads(json.dumps(doc)))
     worst = 0.0
     for vertex in data.vertices:
-        loop = closed_loop(data.feedback, vertex, data.K)
-        worst = max(worst, float(hinf_norm(loop.A, loop.H, loop.C, loop.G).value))
+        loop = proofs_check.closed_loop(data.feedback, vertex, data.K)
+        worst = max(worst, float(proofs_check.hinf_norm(loop.A, loop.H, loop.C, loop.G).value))
     return worst
 
 
@@ -251,9 +248,6 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns 0 when everything was written (the verdicts themselves are data)."""
-    from ._reproduce_doc import render_document
-    from ._reproduce_figures import write_figures
-
     args = parser().parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -264,7 +258,3 @@ def main(argv: list[str] | None = None) -> int:
     doc_path.write_text(render_document(summary, docs, figure_dir=out, doc_dir=doc_path.parent))
     print(f"figures and summary.json in {out}/, document {doc_path}")
     return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

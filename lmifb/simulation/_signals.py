@@ -4,7 +4,8 @@ Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of 
 Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback). Section V
 drives the Quanser suspension, Eqs. (61)-(62), with a 0.02 m square road and a 1 -> 10 Hz chirp over 25 s.
 
-A signal is a vector of ``p`` channels. Scalars given for ``amplitude``/``offset``/step values apply to
+A signal is a vector of ``p`` channels; a ``disturbance`` object is validated by
+:func:`lmifb.scenarios.validate_disturbance` before it gets here. Scalars given for ``amplitude``/``offset``/step values apply to
 every channel; a list gives one value per channel. Signals with jumps (``square``, ``steps``) expose their
 jump times as :meth:`Signal.breakpoints` so the integrator can put them on segment boundaries; between two
 breakpoints such a signal is constant and :meth:`Signal.on_segment` returns that constant.
@@ -18,96 +19,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
-MAX_BREAKPOINTS = 100_000
-
-_KEYS: dict[str, tuple[frozenset[str], frozenset[str]]] = {
-    # type: (required keys besides "type", optional keys)
-    "none": (frozenset(), frozenset()),
-    "square": (frozenset({"amplitude", "frequency"}), frozenset({"offset"})),
-    "sine": (frozenset({"amplitude", "frequency"}), frozenset()),
-    "chirp": (frozenset({"amplitude", "f0", "f1", "duration"}), frozenset()),
-    "steps": (frozenset({"times", "values"}), frozenset()),
-}
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _channel_problems(value: Any, p: int, path: str) -> list[tuple[str, str]]:
-    if _is_number(value):
-        return []
-    if isinstance(value, list) and len(value) == p and all(_is_number(v) for v in value):
-        return []
-    return [(path, f"expected a finite number or a list of p = {p} finite numbers, got {value!r}")]
-
-
-def _positive_problems(spec: Mapping[str, Any], key: str, path: str, *, strict: bool = True):
-    value = spec[key]
-    if not _is_number(value) or value < 0 or (strict and value == 0):
-        bound = "> 0" if strict else ">= 0"
-        return [(f"{path}.{key}", f"must be a finite number {bound}, got {value!r}")]
-    return []
-
-
-def _steps_problems(spec: Mapping[str, Any], p: int, path: str) -> list[tuple[str, str]]:
-    times, values = spec["times"], spec["values"]
-    if not isinstance(times, list) or not all(_is_number(t) and t >= 0 for t in times):
-        return [(f"{path}.times", "must be a list of finite numbers >= 0")]
-    problems = []
-    if any(b <= a for a, b in zip(times, times[1:], strict=False)):
-        problems.append((f"{path}.times", "must be strictly increasing"))
-    if not isinstance(values, list) or len(values) != len(times):
-        return problems + [(f"{path}.values", f"must be a list with one entry per time ({len(times)})")]
-    for k, value in enumerate(values):
-        problems += _channel_problems(value, p, f"{path}.values[{k}]")
-    return problems
-
-
-def validate_disturbance(raw: Any, *, p: int, duration: float | None, path: str) -> list[tuple[str, str]]:
-    """Every problem of a ``disturbance`` object as ``(json_path, message)``; empty when valid.
-
-    Parameters
-    ----------
-    raw : Any
-        The ``disturbance`` value of a scenario.
-    p : int
-        Number of disturbance channels of the plant.
-    duration : float or None
-        Simulated time span, used to bound the number of square-wave edges (None: not checked).
-    path : str
-        JSON path of ``raw``.
-    """
-    if not isinstance(raw, dict):
-        return [(path, "must be an object with a 'type'")]
-    kind = raw.get("type")
-    if kind not in _KEYS:
-        return [(f"{path}.type", f"unknown disturbance type {kind!r} (allowed: {', '.join(_KEYS)})")]
-    if kind != "none" and p == 0:
-        return [(f"{path}.type", f"the plant has no disturbance input (p = 0); only 'none' is allowed, not {kind!r}")]
-    required, optional = _KEYS[kind]
-    problems = [(f"{path}.{key}", f"unknown key for a {kind!r} disturbance")
-                for key in sorted(set(raw) - required - optional - {"type"})]
-    missing = sorted(required - set(raw))
-    problems += [(f"{path}.{key}", f"required for a {kind!r} disturbance") for key in missing]
-    if missing:
-        return problems
-    for key in ("amplitude", "offset"):
-        if key in raw:
-            problems += _channel_problems(raw[key], p, f"{path}.{key}")
-    if kind in ("square", "sine"):
-        problems += _positive_problems(raw, "frequency", path)
-    if kind == "chirp":
-        problems += _positive_problems(raw, "f0", path, strict=False)
-        problems += _positive_problems(raw, "f1", path, strict=False)
-        problems += _positive_problems(raw, "duration", path)
-    if kind == "steps":
-        problems += _steps_problems(raw, p, path)
-    if (kind == "square" and not problems and duration is not None
-            and 2.0 * raw["frequency"] * duration > MAX_BREAKPOINTS):
-        problems.append((f"{path}.frequency", f"more than {MAX_BREAKPOINTS} square-wave edges in the run"))
-    return problems
 
 
 def _vector(value: Any, p: int) -> np.ndarray:

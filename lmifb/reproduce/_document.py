@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ._reproduce_figures import runs_of
+from ._figures import runs_of
+from ._template import TEMPLATE
 
 PAPER = {  # printed in the paper (Section V)
     "pendulum_position": {"K": "[778.1146 50.2633 62.2170] (59)", "gamma": "not used (Theorem 2 only)"},
@@ -378,9 +379,7 @@ def variant_section(summary) -> str:
 
 
 def render_document(summary, docs, *, figure_dir: Path, doc_dir: Path) -> str:
-    """The whole markdown document (:data:`lmifb._reproduce_template.TEMPLATE` filled in)."""
-    from ._reproduce_template import TEMPLATE
-
+    """The whole markdown document (:data:`lmifb.reproduce._template.TEMPLATE` filled in)."""
     pend, susp = pendulum_sentences(docs), suspension_sentences(summary, docs)
     values = {"mode": f"low resolution, time spans x {summary['time_factor']:g}" if summary["low_res"]
               else "full resolution",

@@ -1,4 +1,4 @@
-"""Tests of lmifb.simulate on hand-built results documents (docs/results-format.md).
+"""Tests of lmifb.simulation on hand-built results documents (docs/results-format.md).
 
 Equation numbers refer to the paper in ``../shared/paper/``. The plants are the pendulum, Eqs. (55)-(58),
 with the paper's gains (59)-(60), and the Quanser suspension, Eqs. (61)-(62), with gains (64)-(65). The
@@ -14,10 +14,11 @@ import control
 import numpy as np
 import pytest
 
-from lmifb._signals import Signal
-from lmifb._sim_metrics import overshoot, settling_time
 from lmifb.errors import DesignFileError
-from lmifb.simulate import simulate, validate_scenarios
+from lmifb.scenarios import validate_scenarios
+from lmifb.simulation import simulate
+from lmifb.simulation._metrics import overshoot, settling_time
+from lmifb.simulation._signals import Signal
 
 K_PENDULUM_POSITION = [[778.1146, 50.2633, 62.2170]]  # Eq. (59)
 K_PENDULUM_VELOCITY = [[7.1160, 0.4215, -11.2841]]  # Eq. (60)

@@ -1,45 +1,46 @@
-"""What the command line does: design -> certify (proofs_check) -> render (reports) -> write.
+"""What the command line does: design -> simulate -> certify (proofs_check) -> render (reports) -> write.
 
-Equation numbers refer to the paper in ``../shared/paper/``. This is the one place that wires the three
-packages together; ``lmifb`` proper never imports ``reports``, and ``proofs_check`` never imports
-``lmifb``. Heavy modules are imported only on the paths that need them.
+Equation numbers refer to the paper cited in README.md. This is the one place that wires the three
+packages together; the design core never imports ``reports``, and ``proofs_check`` never imports
+``lmifb``. Every command ends in an :class:`~lmifb.cli._outcomes.Outcome`; every file goes through
+:mod:`lmifb.cli._outputs`. Heavy modules are imported only on the paths that need them.
 """
 
 from __future__ import annotations
 
-import io
 import json
-import os
 import signal
 import sys
+from collections.abc import Iterator
 from contextlib import contextmanager
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from .errors import AssumptionError, DesignFileError, InfeasibleError, LmifbError, SolverError
+from lmifb.design_file import load_design, read_json_file, schema
+from lmifb.errors import DesignFileError, InfeasibleError, LmifbError
+from lmifb.pipeline import design as design_or_audit
 
-CERTIFIED, NOT_CERTIFIED, BAD_INPUT, INCONCLUSIVE, WRITE_FAILED = 0, 1, 2, 3, 4
-_VERDICT_CODE = {"certified": CERTIFIED, "not-certified": NOT_CERTIFIED, "inconclusive": INCONCLUSIVE}
+from ._matfile import controller_mat
+from ._outcomes import DeadlineExceeded, Outcome, exit_code, outcome_of
+from ._outputs import write_file_atomically, write_output_folder
+
+_DESIGN_FAILURES = (LmifbError, DeadlineExceeded)
 
 
 def _log(msg: str) -> None:
     print(msg, file=sys.stderr)
 
 
-class _Timeout(BaseException):
-    """Raised by the --timeout alarm; a BaseException so that no ``except Exception`` on the way
-    (solver wrappers, the infeasibility diagnosis) can swallow it."""
-
-
 @contextmanager
-def _deadline(seconds: float | None):  # type: ignore[no-untyped-def]
+def _deadline(seconds: float | None) -> Iterator[None]:
     """Hard time limit for the whole design step (the solver's own limit covers only its iterations)."""
     if not seconds:
         yield
         return
 
-    def _alarm(signum, frame):  # type: ignore[no-untyped-def]
-        raise _Timeout
+    def _alarm(signum: int, frame: object) -> None:
+        raise DeadlineExceeded
 
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.setitimer(signal.ITIMER_REAL, seconds)
@@ -50,24 +51,38 @@ def _deadline(seconds: float | None):  # type: ignore[no-untyped-def]
         signal.signal(signal.SIGALRM, old)
 
 
-def _input_error(exc: Exception, source: str) -> int:
+def _input_error(exc: BaseException, source: str) -> int:
+    """Log refused input, one line per problem, each starting with the file name."""
     if isinstance(exc, DesignFileError):
         prefix = "" if exc.source else f"{source}: "
         for line in str(exc).splitlines():
             _log(f"{prefix}{line}")
     else:
         _log(f"{source}: {exc}" if not str(exc).startswith(source) else str(exc))
-    return BAD_INPUT
+    return exit_code(Outcome.BAD_INPUT)
+
+
+def _failure_message(exc: BaseException, source: str, timeout: float | None) -> str:
+    if isinstance(exc, InfeasibleError):
+        return f"{source}: infeasible: {exc}"
+    if isinstance(exc, DeadlineExceeded):
+        return f"{source}: stopped after the --timeout of {timeout} s; nothing certified"
+    return str(exc) if isinstance(exc, DesignFileError) else f"{source}: {exc}"
+
+
+def _design_failed(args: Any, exc: BaseException, source: str) -> int:
+    """The one way a command ends when the design step (or a scenario) raised ``exc``."""
+    outcome = outcome_of(exc)
+    if outcome is Outcome.BAD_INPUT:
+        _input_error(exc, source)
+    return _fail(args, outcome, _failure_message(exc, source, getattr(args, "timeout", None)))
 
 
 def load_and_design(path: str, solver: str | None, timeout: float | None) -> tuple[Any, Any]:
-    """``(spec, design)``; raises the lmifb errors (or _Timeout)."""
-    from .design_file import load_design
-    from .pipeline import design
-
+    """``(spec, design)``; raises the lmifb errors (or DeadlineExceeded)."""
     spec = load_design(path)
     with _deadline(timeout):
-        return spec, design(spec, solver=solver, timeout_s=timeout)
+        return spec, design_or_audit(spec, solver=solver, timeout_s=timeout)
 
 
 def certify(doc: dict[str, Any]) -> dict[str, Any]:
@@ -81,24 +96,9 @@ def simulate_all(doc: dict[str, Any]) -> list[dict[str, Any]] | None:
     scenarios = doc["design"].get("scenarios") or []
     if not scenarios:
         return None
-    from .simulate import simulate
+    from lmifb.simulation import simulate
 
     return [run for sc in scenarios for run in simulate(doc, sc)["runs"]]
-
-
-def controller_mat(doc: dict[str, Any]) -> bytes:
-    """controller.mat for MATLAB/Simulink: 2-D float arrays K K1 K2 K3 Ac Bc Cc Dc."""
-    import numpy as np
-    import scipy.io
-
-    g, c = doc["gain"], doc["controller"]
-    arrays = {k: g.get(k) for k in ("K", "K1", "K2", "K3")}
-    arrays.update({k: c.get(k) for k in ("Ac", "Bc", "Cc", "Dc")})
-    out = {k: np.atleast_2d(np.array(v if v is not None else np.zeros((0, 0)), dtype=float))
-           for k, v in arrays.items()}
-    buf = io.BytesIO()
-    scipy.io.savemat(buf, out)
-    return buf.getvalue()
 
 
 def render_files(doc: dict[str, Any], html: bool, pdf: bool) -> dict[str, bytes]:
@@ -154,55 +154,43 @@ def run_verify(args: Any) -> int:
     source = args.design
     try:
         spec, design = load_and_design(source, args.solver, args.timeout)
-    except (DesignFileError, AssumptionError) as exc:
-        return _fail(args, _input_error(exc, source), "bad-input", str(exc))
-    except InfeasibleError as exc:
-        return _fail(args, NOT_CERTIFIED, "not-certified", f"{source}: infeasible: {exc}")
-    except SolverError as exc:
-        return _fail(args, INCONCLUSIVE, "inconclusive", f"{source}: {exc}")
-    except _Timeout:
-        return _fail(args, INCONCLUSIVE, "inconclusive",
-                     f"{source}: stopped after the --timeout of {args.timeout} s; nothing certified")
-    except LmifbError as exc:
-        return _fail(args, INCONCLUSIVE, "inconclusive", f"{source}: {exc}")
+    except _DESIGN_FAILURES as exc:
+        return _design_failed(args, exc, source)
     doc = design.to_json()
     doc["created"] = _now()
     if not args.no_simulate:
         try:
             doc["simulations"] = simulate_all(doc)
         except DesignFileError as exc:   # a scenario that does not fit the designed loop
-            return _fail(args, _input_error(exc, source), "bad-input", str(exc))
+            return _design_failed(args, exc, source)
     doc["certificate"] = certify(doc)
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name))
 
 
 def _now() -> str:
-    from datetime import UTC, datetime
-
     return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
-def _fail(args: Any, code: int, verdict: str, message: str) -> int:
-    if code != BAD_INPUT:
+def _fail(args: Any, outcome: Outcome, message: str) -> int:
+    code = exit_code(outcome)
+    if outcome is not Outcome.BAD_INPUT:
         _log(message)
     if getattr(args, "json", False):
-        _emit_json({"verdict": verdict, "exit_code": code, "error": message, "checks": []})
-    elif not getattr(args, "quiet", False) or code != BAD_INPUT:
-        print(f"{verdict.upper()}: see the message above", file=sys.stderr)
+        _emit_json({"verdict": outcome.value, "exit_code": code, "error": message, "checks": []})
+    elif not getattr(args, "quiet", False) or outcome is not Outcome.BAD_INPUT:
+        print(f"{outcome.value.upper()}: see the message above", file=sys.stderr)
     return code
 
 
 def _finish(args: Any, doc: dict[str, Any], out: Path) -> int:
     cert = doc["certificate"]
-    code = _VERDICT_CODE[cert["verdict"]]
+    code = exit_code(cert["verdict"])
     written: Path | None = out
     try:
-        from ._outputs import write_output_folder
-
         write_output_folder(out, render_files(doc, not args.no_html, not args.no_pdf))
     except OSError as exc:
         _log(f"{out}: cannot write outputs: {exc.strerror or exc}")
-        written, code = None, WRITE_FAILED
+        written, code = None, exit_code(Outcome.WRITE_FAILED)
     if args.json:
         _emit_json({"verdict": cert["verdict"], "exit_code": code, "name": doc["name"],
                     "gamma": (doc.get("lmi") or {}).get("gamma"), "out": None if written is None else str(written),
@@ -217,31 +205,21 @@ def _finish(args: Any, doc: dict[str, Any], out: Path) -> int:
 def run_design(args: Any) -> int:
     try:
         spec, design = load_and_design(args.design, args.solver, args.timeout)
-    except (DesignFileError, AssumptionError) as exc:
-        return _input_error(exc, args.design)
-    except InfeasibleError as exc:
-        _log(f"{args.design}: infeasible: {exc}")
-        return NOT_CERTIFIED
-    except (SolverError, _Timeout, LmifbError) as exc:
-        _log(f"{args.design}: inconclusive: {exc or 'time-out'}")
-        return INCONCLUSIVE
+    except _DESIGN_FAILURES as exc:
+        return _design_failed(args, exc, args.design)
     out = Path(args.out) if args.out else _default_out(spec.name)
     try:
-        from ._outputs import write_output_folder
-
         doc = design.to_json()
         write_output_folder(out, {"results.json": (json.dumps(doc, indent=1) + "\n").encode(),
                                   "controller.mat": controller_mat(doc)})
     except OSError as exc:
         _log(f"{out}: cannot write outputs: {exc.strerror or exc}")
-        return WRITE_FAILED
+        return exit_code(Outcome.WRITE_FAILED)
     print(f"{spec.name}: designed (not yet certified); {out}/results.json")
     return 0
 
 
 def _read_results(path: str) -> dict[str, Any]:
-    from .design_file import read_json_file
-
     doc = read_json_file(path)
     if not isinstance(doc, dict):
         raise DesignFileError([("$", "results.json must be a JSON object")], path)
@@ -259,8 +237,8 @@ def run_reverify(args: Any) -> int:
         return _input_error(exc, args.results)
     except proofs_check.ResultFormatError as exc:
         _log(f"{args.results}: {exc}")
-        return BAD_INPUT
-    code = _VERDICT_CODE[cert["verdict"]]
+        return exit_code(Outcome.BAD_INPUT)
+    code = exit_code(cert["verdict"])
     if args.json:
         _emit_json({"verdict": cert["verdict"], "exit_code": code, "checks": cert["checks"],
                     "failed": cert["failed"], "inconclusive": cert["inconclusive"]})
@@ -282,43 +260,27 @@ def run_report(args: Any) -> int:
             doc["certificate"] = certify(doc)
     except proofs_check.ResultFormatError as exc:
         _log(f"{args.results}: {exc}")
-        return BAD_INPUT
+        return exit_code(Outcome.BAD_INPUT)
     out = Path(args.out) if args.out else Path(args.results).parent
     try:
         import reports
 
         for name, blob in reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf).items():
-            _atomic_file(out / name, blob)
+            write_file_atomically(out / name, blob)
     except OSError as exc:
         _log(f"{out}: cannot write report: {exc.strerror or exc}")
-        return WRITE_FAILED
+        return exit_code(Outcome.WRITE_FAILED)
     print(f"{doc.get('name', '?')}: report written to {out}/")
     return 0
 
 
-def _atomic_file(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def run_schema(args: Any) -> int:
-    from .design_file import schema
-
     print(json.dumps(schema("result" if args.result else "design"), indent=2))
     return 0
 
 
 def _examples_dir() -> Path:
-    return Path(__file__).resolve().parent / "examples"
+    return Path(__file__).resolve().parents[1] / "examples"
 
 
 def run_example(args: Any) -> int:
@@ -329,7 +291,7 @@ def run_example(args: Any) -> int:
     path = _examples_dir() / f"{args.name.removesuffix('.json')}.json"
     if not path.is_file():
         _log(f"unknown example {args.name!r}; available: {', '.join(names)}")
-        return BAD_INPUT
+        return exit_code(Outcome.BAD_INPUT)
     sys.stdout.write(path.read_text())
     return 0
 
@@ -337,19 +299,15 @@ def run_example(args: Any) -> int:
 def run_simulate(args: Any) -> int:
     try:
         spec, design = load_and_design(args.design, args.solver, None)
-    except (DesignFileError, AssumptionError) as exc:
-        return _input_error(exc, args.design)
-    except (InfeasibleError, SolverError, LmifbError) as exc:
-        _log(f"{args.design}: cannot simulate: {exc}")
-        return NOT_CERTIFIED if isinstance(exc, InfeasibleError) else INCONCLUSIVE
-    doc = design.to_json()
-    sims = simulate_all(doc) or []
+        sims = simulate_all(design.to_json()) or []
+    except _DESIGN_FAILURES as exc:
+        return _design_failed(args, exc, args.design)
     out = Path(args.out) if args.out else _default_out(spec.name)
     try:
-        _atomic_file(out / "simulations.json", (json.dumps(sims, allow_nan=False) + "\n").encode())
+        write_file_atomically(out / "simulations.json", (json.dumps(sims, allow_nan=False) + "\n").encode())
     except OSError as exc:
         _log(f"{out}: cannot write simulations: {exc.strerror or exc}")
-        return WRITE_FAILED
+        return exit_code(Outcome.WRITE_FAILED)
     for run in sims:
         met = run.get("metrics", {})
         print(f"{run.get('name')}: peak |u| = {met.get('peak_u')}, settling time = {met.get('settling_time_s')}")

@@ -17,7 +17,7 @@ import pytest
 import scipy.io
 from _cli_helpers import EXAMPLE_NAMES, EXAMPLES, FAST, ROOT, leftovers, run_cli, run_script
 
-from lmifb import _outputs
+from lmifb.cli import _outputs
 
 SCHEMA = json.loads((ROOT / "lmifb" / "schemas" / "result-v1.json").read_text())
 VALIDATOR = jsonschema.Draft202012Validator(SCHEMA)
