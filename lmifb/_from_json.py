@@ -1,4 +1,7 @@
-"""Inverse of :meth:`lmifb.result.Design.to_json`: results.json -> :class:`~lmifb.result.Design`.
+"""Inverse of :meth:`lmifb.result.Design.to_json`: the blocks of results.json -> plant, spec, controller.
+
+:meth:`lmifb.result.Design.from_json` assembles the :class:`~lmifb.result.Design` from these (this module
+does not import :mod:`lmifb.result`, so the two do not import each other).
 
 Equation numbers refer to the paper in ``../shared/paper/``.
 """
@@ -13,7 +16,6 @@ from ._parametric import build_parametric, compile_matrix
 from .errors import DesignFileError
 from .model import MATRICES, PlantVertex, PolytopicPlant
 from .realization import RealizedController
-from .result import RESULT_SCHEMA, Design, SolverReport
 from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
 
 
@@ -75,27 +77,3 @@ def _controller(c: dict[str, Any]) -> RealizedController:
                               measurements=tuple(c["measurements"]),
                               measurement_kind=tuple(c["measurement_kind"]),
                               state_names=tuple(c["state_names"]), initialization=dict(c["initialization"]))
-
-
-def design_from_json(doc: dict[str, Any]) -> Design:
-    """Rebuild the design; raises :class:`DesignFileError` for a document of another schema."""
-    if doc.get("schema") != RESULT_SCHEMA:
-        raise DesignFileError([("$.schema", f"expected '{RESULT_SCHEMA}', got {doc.get('schema')!r}")])
-    plant = plant_from_json(doc["plant"])
-    spec = _spec(doc, plant)
-    n_aug, m = int(doc["augmented"]["n"]), plant.m
-    aug = tuple(_vertex(v, n_aug, m, plant.p, plant.ny) for v in doc["augmented"]["vertices"])
-    g, lmi = doc["gain"], doc.get("lmi")
-    opt = lambda key, r, c: None if g.get(key) is None else _arr(g[key], r, c)  # noqa: E731
-    k3_cols = m if spec.feedback is not Feedback.STATE else 0
-    return Design(
-        spec=spec, augmented=aug, K=_arr(g["K"], m, n_aug), K1=opt("K1", m, plant.q),
-        K2=opt("K2", m, plant.q), K3=None if not k3_cols else opt("K3", m, m),
-        X=None if lmi is None else _arr(lmi["X"], n_aug, n_aug),
-        M=None if lmi is None else _arr(lmi["M"], m, n_aug),
-        mu=None if lmi is None else lmi["mu"], epsilon=None if lmi is None else lmi["epsilon"],
-        families=tuple(lmi["families"]) if lmi else tuple(
-            (["hinf"] if spec.objective is Objective.HINF else []) + spec.region.families()),
-        controller=_controller(doc["controller"]),
-        solver=None if doc.get("solver") is None else SolverReport(**doc["solver"]),
-        scaling=None if lmi is None else tuple(lmi["scaling"]["state_scale"]))

@@ -12,9 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from ._from_json import _arr, _controller, _spec, _vertex, plant_from_json
+from .errors import DesignFileError
 from .model import MATRICES, PlantVertex, PolytopicPlant
 from .realization import RealizedController
-from .spec import DesignSpec, Feedback
+from .spec import DesignSpec, Feedback, Objective
 
 RESULT_SCHEMA = "lmifb/result/v1"
 
@@ -102,10 +104,28 @@ class Design:
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> Design:
-        """Rebuild a :class:`Design` from results.json (inverse of :meth:`to_json`)."""
-        from ._from_json import design_from_json
-
-        return design_from_json(doc)
+        """Rebuild a :class:`Design` from results.json (inverse of :meth:`to_json`); raises
+        :class:`DesignFileError` for a document of another schema."""
+        if doc.get("schema") != RESULT_SCHEMA:
+            raise DesignFileError([("$.schema", f"expected '{RESULT_SCHEMA}', got {doc.get('schema')!r}")])
+        plant = plant_from_json(doc["plant"])
+        spec = _spec(doc, plant)
+        n_aug, m = int(doc["augmented"]["n"]), plant.m
+        aug = tuple(_vertex(v, n_aug, m, plant.p, plant.ny) for v in doc["augmented"]["vertices"])
+        g, lmi = doc["gain"], doc.get("lmi")
+        opt = lambda key, r, c: None if g.get(key) is None else _arr(g[key], r, c)  # noqa: E731
+        k3_cols = m if spec.feedback is not Feedback.STATE else 0
+        return cls(
+            spec=spec, augmented=aug, K=_arr(g["K"], m, n_aug), K1=opt("K1", m, plant.q),
+            K2=opt("K2", m, plant.q), K3=None if not k3_cols else opt("K3", m, m),
+            X=None if lmi is None else _arr(lmi["X"], n_aug, n_aug),
+            M=None if lmi is None else _arr(lmi["M"], m, n_aug),
+            mu=None if lmi is None else lmi["mu"], epsilon=None if lmi is None else lmi["epsilon"],
+            families=tuple(lmi["families"]) if lmi else tuple(
+                (["hinf"] if spec.objective is Objective.HINF else []) + spec.region.families()),
+            controller=_controller(doc["controller"]),
+            solver=None if doc.get("solver") is None else SolverReport(**doc["solver"]),
+            scaling=None if lmi is None else tuple(lmi["scaling"]["state_scale"]))
 
 
 def plant_to_json(plant: PolytopicPlant) -> dict[str, Any]:
