@@ -7,25 +7,37 @@ Controllability is decided with the Popov--Belevitch--Hautus (PBH) test evaluate
 of ``A`` (:func:`pbh_margin`), with a stated floating-point tolerance (:func:`pbh_tolerance`).
 :func:`check_controllability` turns it into checks of the families ``controllability`` and
 ``theorems`` for every plant vertex of a :class:`~proofs_check._data.ResultData`.
+
+Units. A change of units of the states and inputs is a similarity ``A -> T^-1 A T``,
+``B -> T^-1 B U`` with diagonal ``T``, ``U``: it does not change controllability, but it changes the
+relative PBH margin arbitrarily (positions in micrometres make it 1e-12). The margin is therefore
+computed on *balanced* matrices (:func:`balanced_pair`): ``T``, ``U`` are powers of two chosen by
+LAPACK balancing of a matrix that transforms covariantly under such changes of units, so the balanced
+matrices are exactly similar to the stored ones (no rounding) and nearly independent of the units.
+
+Verdicts. A floating-point margin above its tolerance proves controllability (``det(A) != 0``). A
+margin inside the tolerance decides nothing: the check is then settled in exact rational arithmetic
+on the stored numbers (:func:`~proofs_check._rational.kalman_rank_exact`, exact determinant) when the
+size allows (``n <= EXACT_MAX_STATES``), and is *inconclusive* otherwise. A check fails only when the
+exact computation proves the pair uncontrollable (``det(A) = 0``).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.linalg
 
-from ._check import Check
+from ._check import Check, Status
 from ._data import ResultData
+from ._rational import det_is_zero_exact, kalman_rank_exact
 from .augment import augment
 
 EPS = float(np.finfo(float).eps)
 
-#: A pair (or matrix) whose relative margin is within ``REQUIRED_FACTOR`` rounding-error bounds of
-#: zero is indistinguishable, at working precision, from an uncontrollable pair (a singular
-#: matrix). The checks therefore claim ``margin > REQUIRED_FACTOR * tol`` and are classified with
-#: tolerance ``tol``: pass if ``margin > 3 tol``, fail if ``margin < tol``, inconclusive between.
-#: Without this shift a non-negative margin could never fail.
-REQUIRED_FACTOR = 2.0
+#: Largest state dimension for which an undecided floating-point margin is settled exactly.
+EXACT_MAX_STATES = 16
 
 
 def pbh_margin(A, B) -> tuple[float, complex]:
@@ -107,6 +119,76 @@ def pbh_tolerance(A, B) -> float:
     return float(min((eigenvalue_error_bound(A) + svd_err) / scale, 1.0))
 
 
+def _log_scaling(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Integer ``log2`` scalings ``(tau, upsilon)`` fitting every off-diagonal nonzero of the scaled
+    ``A`` and every nonzero of the scaled ``B`` to one common magnitude ``2^a`` (least squares).
+
+    The equations ``log2|A_ij| + tau_j - tau_i = a`` and ``log2|B_ij| + upsilon_j - tau_i = a`` are
+    translated exactly by a change of units, so their (minimum-norm) solution is covariant; it couples
+    states that only meet through ``B`` (the force state of ``A_tp``), which balancing cannot see."""
+    n, m = B.shape
+    rows, rhs = [], []
+    for (i, j), val in np.ndenumerate(A):
+        if i != j and val != 0.0:
+            r = np.zeros(n + m + 1)
+            r[j] += 1.0
+            r[i] -= 1.0
+            r[-1] = -1.0
+            rows.append(r)
+            rhs.append(-np.log2(abs(val)))
+    for (i, j), val in np.ndenumerate(B):
+        if val != 0.0:
+            r = np.zeros(n + m + 1)
+            r[n + j] += 1.0
+            r[i] -= 1.0
+            r[-1] = -1.0
+            rows.append(r)
+            rhs.append(-np.log2(abs(val)))
+    if not rows:
+        return np.zeros(n), np.zeros(m)
+    sol = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)[0]
+    sol = np.round(sol[:-1] - np.mean(sol[:n]))
+    return np.clip(sol[:n], -900, 900), np.clip(sol[n:], -900, 900)
+
+
+def balanced_pair(A, B) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Power-of-two balanced ``(T^-1 A T, T^-1 B U, t, u)`` with ``T = diag(t)``, ``U = diag(u)``.
+
+    First :func:`_log_scaling` (covariant under changes of units, sees the coupling through ``B``),
+    then LAPACK balancing (``permute=False``, powers of two) of
+
+    .. math::
+        Z = \\begin{bmatrix} |A| & |B| \\\\ R & 0 \\end{bmatrix}, \\qquad
+        R_{ji} = c^2 / |B_{ij}| \\ (B_{ij} \\ne 0),
+
+    with ``c`` the norm of the balanced ``|A|``. Under ``A -> T^-1 A T``, ``B -> T^-1 B U`` the
+    matrix ``Z`` becomes ``P^-1 Z P``, ``P = diag(T, U)``, so the balanced pair does not depend on the
+    units (up to the rounding of the scalings to powers of two); the 2-cycles ``B_ij R_ji = c^2`` keep
+    the balanced ``B`` of the size of ``A``. All scalings are powers of two: the balanced matrices are
+    exactly similar to the stored ones, no rounding is introduced.
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    n, m = B.shape
+    if n == 0 or not np.all(np.isfinite(A)) or not np.all(np.isfinite(B)):
+        return A, B, np.ones(n), np.ones(m)
+    tau, ups = _log_scaling(A, B)
+    t0, u0 = np.exp2(tau), np.exp2(ups)
+    A0, B0 = A * t0[None, :] / t0[:, None], B * u0[None, :] / t0[:, None]
+    abs_a, abs_b = np.abs(A0), np.abs(B0)
+    c = float(np.linalg.norm(scipy.linalg.matrix_balance(abs_a, permute=False)[0], 2))
+    c = c if c > 0.0 else 1.0
+    with np.errstate(divide="ignore", over="ignore"):
+        R = np.where(abs_b > 0, c * c / np.where(abs_b > 0, abs_b, 1.0), 0.0).T
+    if not np.all(np.isfinite(R)):
+        return A0, B0, t0, u0
+    Z = np.block([[abs_a, abs_b], [R, np.zeros((m, m))]])
+    _, (scale, _) = scipy.linalg.matrix_balance(Z, permute=False, separate=True)
+    t = t0 * np.exp2(np.round(np.log2(scale[:n])))
+    u = u0 * np.exp2(np.round(np.log2(scale[n:])))
+    return A * t[None, :] / t[:, None], B * u[None, :] / t[:, None], t, u
+
+
 def det_margin(A) -> float:
     """:math:`\\sigma_{\\min}(A) / \\|A\\|_2`: relative distance of ``A`` to the singular matrices."""
     A = np.atleast_2d(np.asarray(A, dtype=float))
@@ -119,29 +201,70 @@ def det_tolerance(A) -> float:
     return 10 * np.atleast_2d(A).shape[0] * EPS
 
 
+def _settled(id_: str, title: str, margin: float, tol: float, evidence: dict,
+             exact_holds) -> Check:
+    """A float margin above ``tol`` passes; otherwise the exact test decides (``exact_holds()``:
+    True, False, or None when too large), and without it the check is inconclusive."""
+    check = Check.from_margin(id_, "controllability", title, margin, tol, evidence)
+    if check.status is Status.PASS:
+        return check
+    verdict = exact_holds()
+    if verdict is None:
+        return check
+    evidence = {**evidence, "decided_by": "exact rational arithmetic on the stored numbers"}
+    status = Status.PASS if verdict else Status.FAIL
+    exact_margin = max(margin, math.ulp(0.0)) if verdict else -math.inf
+    return Check(id=id_, family="controllability", title=title, status=status, margin=exact_margin,
+                 tolerance=0.0, evidence=evidence)
+
+
 def _pbh_check(id_, title, A, B):
-    """Claim: PBH margin exceeds ``REQUIRED_FACTOR * tol`` (see :data:`REQUIRED_FACTOR`)."""
-    margin, lam = pbh_margin(A, B)
-    tol = pbh_tolerance(A, B)
-    evidence = {"pbh_margin": margin, "worst_eigenvalue": lam, "required": REQUIRED_FACTOR * tol}
-    return Check.from_margin(id_, "controllability", title, margin - REQUIRED_FACTOR * tol, tol,
-                             evidence)
+    """Claim: ``(A, B)`` controllable; PBH on the balanced pair, exact Kalman rank when undecided."""
+    Ab, Bb, t, u = balanced_pair(A, B)
+    margin, lam = pbh_margin(Ab, Bb)
+    tol = pbh_tolerance(Ab, Bb)
+    evidence = {"pbh_margin": margin, "worst_eigenvalue": lam, "balanced": True,
+                "state_scaling_log2": np.log2(t), "input_scaling_log2": np.log2(u)}
+    n = Ab.shape[0]
+
+    def exact():
+        return None if n > EXACT_MAX_STATES else kalman_rank_exact(A, B) == n
+    return _settled(id_, title, margin, tol, evidence, exact)
+
+
+def _det_check(i: int, A) -> Check:
+    """Claim: ``det(A) != 0``; relative smallest singular value of the balanced ``A``."""
+    Ab = balanced_pair(A, np.zeros((A.shape[0], 0)))[0]
+    dm, dt = det_margin(Ab), det_tolerance(Ab)
+    evidence = {"sigma_min_over_norm": dm, "det": float(np.linalg.det(A)), "balanced": True}
+    n = Ab.shape[0]
+
+    def exact():
+        return None if n > EXACT_MAX_STATES else not det_is_zero_exact(A)
+    return _settled(f"det.v{i}", f"vertex {i}: velocity feedback needs det(A) != 0 (Theorem 4, "
+                    "Remark 3)", dm, dt, evidence, exact)
 
 
 def _implication(id_, title, hypotheses, conclusion):
-    """``P1 and ... => Q`` as ``(not P1) or ... or Q``.
+    """``P1 and ... => Q`` as ``(not P1) or ... or Q``, decided on the statuses.
 
-    The margins live in different units, so the disjunction takes the term with the largest
-    margin-to-tolerance ratio (``-margin`` for a hypothesis) and reports its margin and
-    tolerance: it passes if a hypothesis fails or the conclusion passes, fails if every
-    hypothesis passes and the conclusion fails, and is inconclusive otherwise.
+    It passes if a hypothesis fails or the conclusion passes, fails if every hypothesis passes and
+    the conclusion fails, and is inconclusive otherwise. The margin and tolerance reported are those
+    of the deciding term (``-margin`` for a hypothesis).
     """
-    terms = [(-c.margin, c.tolerance, c.id) for c in hypotheses]
-    terms.append((conclusion.margin, conclusion.tolerance, conclusion.id))
-    margin, tol, decided_by = max(terms, key=lambda t: t[0] / t[1])
-    evidence = {"hypotheses": {c.id: c.margin for c in hypotheses},
-                "conclusion": {conclusion.id: conclusion.margin}, "decided_by": decided_by}
-    return Check.from_margin(id_, "theorems", title, margin, tol, evidence)
+    if conclusion.status is Status.PASS:
+        status, decided = Status.PASS, conclusion
+    elif any(c.status is Status.FAIL for c in hypotheses):
+        status, decided = Status.PASS, next(c for c in hypotheses if c.status is Status.FAIL)
+    elif conclusion.status is Status.FAIL and all(c.status is Status.PASS for c in hypotheses):
+        status, decided = Status.FAIL, conclusion
+    else:
+        status, decided = Status.INCONCLUSIVE, conclusion
+    sign = 1.0 if decided is conclusion else -1.0
+    evidence = {"hypotheses": {c.id: c.status.value for c in hypotheses},
+                "conclusion": {conclusion.id: conclusion.status.value}, "decided_by": decided.id}
+    return Check(id=id_, family="theorems", title=title, status=status,
+                 margin=sign * decided.margin, tolerance=decided.tolerance, evidence=evidence)
 
 
 def _vertex_checks(data: ResultData, i: int) -> list[Check]:
@@ -162,12 +285,7 @@ def _vertex_checks(data: ResultData, i: int) -> list[Check]:
             f"theorem3.v{i}", f"vertex {i}: Theorem 3, (A, B) controllable => (A_tp, B_tp) "
             "controllable", [plant], augmented))
         return checks
-    dm, dt = det_margin(v.A), det_tolerance(v.A)
-    det = Check.from_margin(
-        f"det.v{i}", "controllability", f"vertex {i}: velocity feedback needs det(A) != 0 "
-        "(Theorem 4, Remark 3)", dm - REQUIRED_FACTOR * dt, dt,
-        {"sigma_min_over_norm": dm, "det": float(np.linalg.det(v.A)),
-         "required": REQUIRED_FACTOR * dt})
+    det = _det_check(i, v.A)
     checks.append(det)
     checks.append(_implication(
         f"theorem4.v{i}", f"vertex {i}: Theorem 4, (A, B) controllable and det(A) != 0 => "
@@ -189,5 +307,5 @@ def check_controllability(data: ResultData) -> list[Check]:
     return checks
 
 
-__all__ = ["REQUIRED_FACTOR", "check_controllability", "det_margin", "det_tolerance", "eigenvalue_error_bound",
-           "pbh_margin", "pbh_tolerance"]
+__all__ = ["EXACT_MAX_STATES", "balanced_pair", "check_controllability", "det_margin", "det_tolerance",
+           "eigenvalue_error_bound", "pbh_margin", "pbh_tolerance"]

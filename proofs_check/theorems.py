@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._samples import default_samples
-from .controllability import det_margin, det_tolerance, pbh_margin, pbh_tolerance
+from .controllability import balanced_pair, det_margin, det_tolerance, pbh_margin, pbh_tolerance
 
 IDENTITY_RTOL = 1e-9   # relative residual allowed for identities / inequalities (powers of A)
 
@@ -80,14 +80,26 @@ def _position_matrix(A, B, reading):
     return np.vstack([top, bottom]), Cp, Ca
 
 
+def balanced_pbh(A, B) -> tuple[float, float]:
+    """``(margin, tolerance)`` of the PBH test on the power-of-two balanced pair (independent of
+    the units of the states and inputs; see :func:`~proofs_check.controllability.balanced_pair`)."""
+    Ab, Bb, _, _ = balanced_pair(A, B)
+    return pbh_margin(Ab, Bb)[0], pbh_tolerance(Ab, Bb)
+
+
+def _balanced_det(A) -> tuple[float, float]:
+    Ab = balanced_pair(A, np.zeros((np.shape(A)[0], 0)))[0]
+    return det_margin(Ab), det_tolerance(Ab)
+
+
 def theorem3_conclusion(A, B) -> float:
-    """PBH margin of :math:`(A_{tp}, B_{tp})` (Theorem 3's conclusion)."""
-    return pbh_margin(*augmented_position(A, B))[0]
+    """Balanced PBH margin of :math:`(A_{tp}, B_{tp})` (Theorem 3's conclusion)."""
+    return balanced_pbh(*augmented_position(A, B))[0]
 
 
 def theorem4_conclusion(A, B) -> float:
-    """PBH margin of :math:`(A_{tv}, B_{tv})` (Theorem 4's conclusion)."""
-    return pbh_margin(*augmented_velocity(A, B))[0]
+    """Balanced PBH margin of :math:`(A_{tv}, B_{tv})` (Theorem 4's conclusion)."""
+    return balanced_pbh(*augmented_velocity(A, B))[0]
 
 
 def eq25_identity(A, B, reading="true") -> float:
@@ -197,13 +209,13 @@ def _roundoff(A, B):
 
 STATEMENTS = (
     Statement("theorem3", "Theorem 3: (A,B) ctrb => (A_tp,B_tp) ctrb", theorem3_conclusion,
-              "strict", "controllable", lambda A, B: pbh_tolerance(*augmented_position(A, B))),
+              "strict", "controllable", lambda A, B: balanced_pbh(*augmented_position(A, B))[1]),
     Statement("theorem4", "Theorem 4: (A,B) ctrb, det A != 0 => (A_tv,B_tv) ctrb",
               theorem4_conclusion, "strict", "controllable+det",
-              lambda A, B: pbh_tolerance(*augmented_velocity(A, B))),
+              lambda A, B: balanced_pbh(*augmented_velocity(A, B))[1]),
     Statement("theorem4.det-needed", "Remark 3: det A = 0 => (A_tv,B_tv) not ctrb",
               theorem4_conclusion, "vanishes", "singular",
-              lambda A, B: pbh_tolerance(*augmented_velocity(A, B))),
+              lambda A, B: balanced_pbh(*augmented_velocity(A, B))[1]),
     Statement("eq25.true", "(25) with the true (n+m)-block C", eq25_identity, "identity", "none",
               _const),
     Statement("eq25.paper", "(25) with (22) as printed (n+m+1 blocks)",
@@ -229,10 +241,11 @@ STATEMENTS = (
 
 
 def _hypothesis(kind: str, A, B) -> bool:
-    ctrb = pbh_margin(A, B)[0] > pbh_tolerance(A, B)
-    det_ok = det_margin(A) > det_tolerance(A)
-    return {"none": True, "controllable": ctrb, "controllable+det": ctrb and det_ok,
-            "singular": ctrb and det_margin(A) <= det_tolerance(A)}[kind]
+    margin, tol = balanced_pbh(A, B)
+    ctrb = margin > tol
+    dm, dt = _balanced_det(A)
+    return {"none": True, "controllable": ctrb, "controllable+det": ctrb and dm > dt,
+            "singular": ctrb and dm <= dt}[kind]
 
 
 def evaluate(statement: Statement, A, B) -> str | None:

@@ -4,17 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from strategies import controllable_pairs, mechanical_plants
 
 from proofs_check._check import Status
 from proofs_check._data import parse_result
 from proofs_check.controllability import (
+    balanced_pair,
     check_controllability,
     det_margin,
     pbh_margin,
     pbh_tolerance,
 )
+
+PROPERTY = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def scipy_pbh(A, B):
@@ -137,3 +141,113 @@ def test_theorem_implication_check_can_fail():
     good = Check.from_margin("ctrb.position.v1", "controllability", "c", 0.5, 1e-12)
     assert _implication("theorem3.v1", "t", [hyp], bad).status is Status.FAIL
     assert _implication("theorem3.v1", "t", [hyp], good).status is Status.PASS
+
+
+# ---------------------------------------------------------------- units (issue 10.3)
+
+def _scaled(vertices, t, u=None):
+    """Change of units ``x_new = T x``, ``u_new = U^-1 u``: ``A -> T A T^-1``, ``B -> T B U``."""
+    out = []
+    for v in vertices:
+        T, Ti = np.diag(t), np.diag(1.0 / np.asarray(t))
+        U = np.diag(u) if u is not None else np.eye(v["B"].shape[1])
+        out.append({**v, "A": T @ v["A"] @ Ti, "B": T @ v["B"] @ U,
+                    **({"H": T @ v["H"], "C": v["C"] @ Ti} if "H" in v else {})})
+    return out
+
+
+_SCALES = st.one_of(st.integers(-20, 20).map(lambda k: 2.0 ** k),
+                    st.floats(-6.0, 6.0).map(lambda e: 10.0 ** e))
+
+
+@PROPERTY
+@given(mechanical_plants(q_max=3, m_max=2), st.sampled_from(["position", "velocity", "state"]),
+       st.data())
+def test_controllability_verdicts_survive_a_change_of_units(plant, feedback, data):
+    n, m = plant["B"].shape
+    vertices = [{"A": plant["A"], "B": plant["B"]}]
+    t = np.array(data.draw(st.lists(_SCALES, min_size=n, max_size=n)))
+    u = np.array(data.draw(st.lists(_SCALES, min_size=m, max_size=m)))
+    n_aug = n if feedback == "state" else n + m
+    before = _by_id(check_controllability(parse_result(_doc(vertices, feedback, np.zeros((m, n_aug))))))
+    after = _by_id(check_controllability(parse_result(_doc(_scaled(vertices, t, u), feedback,
+                                                           np.zeros((m, n_aug))))))
+    for cid, check in before.items():
+        assert not (check.status is Status.PASS and after[cid].status is Status.FAIL), (cid, t, u)
+        assert not (check.status is Status.FAIL and after[cid].status is Status.PASS), (cid, t, u)
+
+
+@given(controllable_pairs(n_max=6), st.lists(_SCALES, min_size=6, max_size=6))
+def test_balanced_margin_does_not_depend_on_the_units(pair, scales):
+    A, B = pair
+    t = np.array(scales[:A.shape[0]])
+    As, Bs = np.diag(t) @ A @ np.diag(1.0 / t), np.diag(t) @ B
+    m0 = pbh_margin(*balanced_pair(A, B)[:2])[0]
+    m1 = pbh_margin(*balanced_pair(As, Bs)[:2])[0]
+    assert m1 > pbh_tolerance(*balanced_pair(As, Bs)[:2])
+    assert 1e-3 < m1 / m0 < 1e3
+
+
+def test_balancing_is_exact_powers_of_two():
+    A, B = spring_chain(3)
+    A, B = np.diag([1e-6, 1.0, 3e3, 1.0, 1.0, 7.0]) @ A @ np.diag([1e6, 1.0, 1 / 3e3, 1.0, 1.0, 1 / 7.0]), B
+    Ab, Bb, t, u = balanced_pair(A, B)
+    assert np.all(np.log2(t) == np.round(np.log2(t))) and np.all(np.log2(u) == np.round(np.log2(u)))
+    np.testing.assert_array_equal(Ab * t[:, None] / t[None, :], A)    # exact: no rounding
+    np.testing.assert_array_equal(Bb * t[:, None] / u[None, :], B)
+
+
+def _quanser(ms, mus=1.0, ks=900.0, kus=2500.0, bs=7.5, bus=5.0):
+    """Quanser active suspension, Eqs. (61)-(62) and Table 1 of the paper (SI units)."""
+    A = np.array([[0, 0, 1, -1], [0, 0, 0, 1], [-ks / ms, 0, -bs / ms, bs / ms],
+                  [ks / mus, -kus / mus, bs / mus, -(bs + bus) / mus]])
+    return {"A": A, "B": np.array([[0.0], [0.0], [1 / ms], [-1 / mus]]),
+            "H": np.array([[0.0], [-1.0], [0.0], [bus / mus]]), "C": np.eye(2, 4),
+            "D": np.zeros((2, 1)), "G": np.zeros((2, 1)), "S": np.array([[1.0, -1.0], [0.0, 1.0]]),
+            "E": np.array([[0.0], [-1.0]])}
+
+
+@pytest.mark.parametrize("t", [[1e6] * 4, [1e-6] * 4, [1e6, 1e6, 1.0, 1.0], [1e-6, 1.0, 1e3, 1.0],
+                               [3e-6, 7e5, 1.7, 1e-3]],
+                         ids=["micrometres", "x1e-6", "positions-only", "mixed", "non-power-of-two"])
+def test_quanser_paper_gain_in_other_units_stays_controllable(t):
+    """Issue 10.3: the paper's K_tp of Eq. (64) with the states in micrometres was not certified."""
+    from _fixtures import make_result
+
+    K = np.array([[-44522.0, 56958.0, 1018.0, 560.0, 72.0]])        # Eq. (64)
+    vertices = _scaled([_quanser(1.455), _quanser(2.45)], t)
+    K_scaled = K @ np.diag(1.0 / np.array(list(t) + [1.0]))
+    doc = make_result(vertices, "position", alpha=8.0, radius=48.0, K=K_scaled)
+    checks = check_controllability(parse_result(doc))
+    assert {c.id for c in checks} == {f"{k}.v{i}" for k in ("ctrb.plant", "ctrb.position", "theorem3")
+                                      for i in (1, 2)}
+    assert all(c.status is Status.PASS for c in checks), [(c.id, c.status, c.margin) for c in checks]
+    assert all(c.margin > 1e-3 for c in checks if c.id.startswith("ctrb")), \
+        [(c.id, c.margin) for c in checks]
+
+
+def test_a_margin_inside_the_tolerance_is_settled_exactly_or_inconclusive():
+    """Exactly uncontrollable (structural zero): FAIL by the exact Kalman rank; a pair whose float
+    margin is tiny but that is exactly controllable passes only through the exact test."""
+    A = np.diag([-1.0, -2.0, -3.0])
+    doc = _doc([{"A": np.block([[np.zeros((3, 3)), np.eye(3)], [A, A]]),
+                 "B": np.array([[0.0], [0.0], [0.0], [1.0], [1.0], [0.0]])}], "state", np.zeros((1, 6)))
+    check = _by_id(check_controllability(parse_result(doc)))["ctrb.plant.v1"]
+    assert check.status is Status.FAIL and check.evidence["decided_by"].startswith("exact")
+    close = np.diag([-1.0, -1.0 - 2.0 ** -50])       # distinct eigenvalues 2^-50 apart
+    doc = _doc([{"A": np.block([[np.zeros((2, 2)), np.eye(2)], [close, close]]),
+                 "B": np.array([[0.0], [0.0], [1.0], [1.0]])}], "state", np.zeros((1, 4)))
+    check = _by_id(check_controllability(parse_result(doc)))["ctrb.plant.v1"]
+    assert check.evidence["pbh_margin"] < 1e-12
+    assert check.status is Status.PASS and check.evidence["decided_by"].startswith("exact")
+
+
+def test_too_large_for_the_exact_test_is_inconclusive(monkeypatch):
+    import proofs_check.controllability as ctrb
+
+    monkeypatch.setattr(ctrb, "EXACT_MAX_STATES", 2)
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.diag([1.0, 4.0]), -0.1 * np.eye(2)]])
+    B = np.array([[0.0], [0.0], [1.0], [0.0]])
+    check = _by_id(check_controllability(parse_result(_doc([{"A": A, "B": B}], "state",
+                                                           np.zeros((1, 4))))))["ctrb.plant.v1"]
+    assert check.status is Status.INCONCLUSIVE
