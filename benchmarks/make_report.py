@@ -102,7 +102,7 @@ def stop_reason(recs: list[dict[str, Any]]) -> str:
 
 # -- task 1 -------------------------------------------------------------------------------------
 
-def task1(lines: list[str]) -> list[str]:
+def synthesis_scaling_section(lines: list[str]) -> list[str]:
     data = load("synthesis")
     lines += ["## 1. Synthesis scaling (mass-spring-damper chains)", ""]
     if not data:
@@ -190,7 +190,7 @@ def throughput(data: dict[str, Any]) -> list[str]:
 
 # -- task 2 -------------------------------------------------------------------------------------
 
-def task2(lines: list[str]) -> list[str]:
+def compleib_section(lines: list[str]) -> list[str]:
     data = load("compleib")
     lines += ["## 2. COMPleib mechanical examples", ""]
     if not data:
@@ -232,7 +232,7 @@ def task2(lines: list[str]) -> list[str]:
 
 # -- tasks 3-7 ----------------------------------------------------------------------------------
 
-def task3(lines: list[str], targets: list[list[Any]]) -> list[str]:
+def dpp_resolve_section(lines: list[str], targets: list[list[Any]]) -> list[str]:
     d = (load("dpp") or {}).get("suspension")
     lines += ["## 3. DPP re-solve (alpha sweep on the Quanser suspension)", ""]
     if not d:
@@ -264,7 +264,7 @@ def task3(lines: list[str], targets: list[list[Any]]) -> list[str]:
     return lines + [save_fig(fig, "bench_dpp.png"), ""]
 
 
-def task4(lines: list[str], targets: list[list[Any]]) -> list[str]:
+def hinf_vs_ab13dd_section(lines: list[str], targets: list[list[Any]]) -> list[str]:
     d = (load("hinf") or {}).get("cases")
     lines += ["## 4. Exact H-infinity norm: proofs_check.hinf.hinf_norm vs slycot AB13DD", ""]
     if not d:
@@ -296,7 +296,7 @@ def task4(lines: list[str], targets: list[list[Any]]) -> list[str]:
     return lines + [save_fig(fig, "bench_hinf.png"), ""]
 
 
-def task5(lines: list[str]) -> list[str]:
+def grid_eigenvalues_section(lines: list[str]) -> list[str]:
     d = load("grid")
     lines += ["## 5. Gridded eigenvalues (10^4 simplex points, 4 vertices)", ""]
     if not d:
@@ -313,7 +313,7 @@ def task5(lines: list[str]) -> list[str]:
     return lines + [save_fig(fig, "bench_grid.png"), ""]
 
 
-def task6(lines: list[str]) -> list[str]:
+def exact_ldl_section(lines: list[str]) -> list[str]:
     d = load("exact")
     lines += ["## 6. Exact rational LDL^T (proofs_check.exact.prove_negative_definite)", ""]
     if not d:
@@ -330,7 +330,7 @@ def task6(lines: list[str]) -> list[str]:
     return lines + [save_fig(fig, "bench_exact.png"), ""]
 
 
-def task7(lines: list[str], targets: list[list[Any]]) -> list[str]:
+def command_line_section(lines: list[str], targets: list[list[Any]]) -> list[str]:
     d = load("cli")
     lines += ["## 7. Command line", ""]
     if not d:
@@ -378,13 +378,13 @@ def main() -> int:
     lines += machine()
     targets: list[list[Any]] = []
     body: list[str] = []
-    task1(body)
-    task2(body)
-    task3(body, targets)
-    task4(body, targets)
-    task5(body)
-    task6(body)
-    task7(body, targets)
+    synthesis_scaling_section(body)
+    compleib_section(body)
+    dpp_resolve_section(body, targets)
+    hinf_vs_ab13dd_section(body, targets)
+    grid_eigenvalues_section(body)
+    exact_ldl_section(body)
+    command_line_section(body, targets)
     lines += ["## Targets", ""]
     lines += table(["target", "measured", "met"],
                    [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets])

@@ -28,7 +28,7 @@ _LAZY = {
     "augment_for_velocity_feedback": ("augment", "augment_for_velocity_feedback"),
     "Design": ("result", "Design"),
     "RealizedController": ("realization", "RealizedController"),
-    "LmiProblem": ("_problem", "LmiProblem"),
+    "LmiProblem": ("synthesis", "LmiProblem"),
 }
 
 __all__ = [
