@@ -98,7 +98,7 @@ def _compile(node: ast.AST, names: frozenset[str]) -> Callable[[Mapping[str, Any
 class Expression:
     """A parsed, validated expression; call :meth:`evaluate` with a mapping of names to values."""
 
-    __slots__ = ("source", "_fn", "names_used")
+    __slots__ = ("source", "tree", "_fn", "names_used")
 
     def __init__(self, source: str, names: frozenset[str] | set[str]) -> None:
         if not isinstance(source, str):
@@ -114,24 +114,39 @@ class Expression:
         if _depth(tree) > MAX_DEPTH:
             raise ExpressionError(f"expression is nested deeper than {MAX_DEPTH} levels")
         self.source = source
+        self.tree: ast.AST = tree.body   # for the affinity analysis (lmifb._affinity)
         self._fn = _compile(tree, frozenset(names))
-        self.names_used = frozenset(
-            n.id for n in ast.walk(tree)
-            if isinstance(n, ast.Name) and n.id not in _CONSTANTS and n.id not in _FUNCTIONS)
+        self.names_used = names_in(tree)
 
     def evaluate(self, env: Mapping[str, Any]) -> Any:
         """Value for ``env`` (floats or numpy arrays, broadcast); raises ExpressionError if not finite."""
-        try:
-            with np.errstate(all="raise"):
-                value = self._fn(env)
-        except (FloatingPointError, ZeroDivisionError, OverflowError):
-            raise ExpressionError(f"{self.source!r} cannot be evaluated (division by zero or overflow)") from None
-        except ExpressionError as exc:   # name the entry: "exponent ... is too large" alone does not
-            raise ExpressionError(f"{self.source!r}: {exc}") from None
-        arr = np.asarray(value, dtype=float)
-        if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > MAX_MAGNITUDE):
-            raise ExpressionError(f"{self.source!r} does not evaluate to a finite number")
-        return value
+        return _checked(self._fn, env, self.source)
+
+
+def _checked(fn: Callable[[Mapping[str, Any]], Any], env: Mapping[str, Any], source: str) -> Any:
+    try:
+        with np.errstate(all="raise"):
+            value = fn(env)
+    except (FloatingPointError, ZeroDivisionError, OverflowError):
+        raise ExpressionError(f"{source!r} cannot be evaluated (division by zero or overflow)") from None
+    except ExpressionError as exc:   # name the entry: "exponent ... is too large" alone does not
+        raise ExpressionError(f"{source!r}: {exc}") from None
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > MAX_MAGNITUDE):
+        raise ExpressionError(f"{source!r} does not evaluate to a finite number")
+    return value
+
+
+def names_in(node: ast.AST) -> frozenset[str]:
+    """The names a (sub)tree uses, without the constant ``pi`` and the function names."""
+    return frozenset(n.id for n in ast.walk(node)
+                     if isinstance(n, ast.Name) and n.id not in _CONSTANTS and n.id not in _FUNCTIONS)
+
+
+def evaluate_node(node: ast.AST, env: Mapping[str, float]) -> float:
+    """Float value of a sub-tree of a parsed :class:`Expression` (names from ``env``), with the same
+    checks as :meth:`Expression.evaluate`; the message shows the sub-expression."""
+    return float(_checked(_compile(node, frozenset(env)), env, ast.unparse(node)))
 
 
 def parse_entry(value: Any, names: frozenset[str] | set[str]) -> Expression | float:

@@ -14,7 +14,15 @@ import numpy as np
 
 from ._parametric import build_parametric, compile_matrix
 from .errors import DesignFileError
-from .model import MATRICES, PlantVertex, PolytopicPlant
+from .model import (
+    DEFAULT_MAX_VERTICES,
+    MATRICES,
+    MAX_VERTICES_LIMIT,
+    ParametricForm,
+    PlantVertex,
+    PolytopicPlant,
+    Scope,
+)
 from .realization import RealizedController
 from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
 
@@ -38,12 +46,16 @@ def plant_from_json(pj: dict[str, Any]) -> PolytopicPlant:
                           state_names=tuple(names["states"]), input_names=tuple(names["inputs"]),
                           disturbance_names=tuple(names["disturbances"]),
                           output_names=tuple(names["outputs"]),
-                          parametric=_parametric(pj.get("parametric"), n, m, p, ny))
+                          parametric=_parametric(pj.get("parametric"), (n, q, m, p, ny), len(verts)))
 
 
-def _parametric(par: dict[str, Any] | None, n: int, m: int, p: int, ny: int) -> Any:
+def _parametric(par: dict[str, Any] | None, dims: tuple[int, int, int, int, int], count: int
+                ) -> ParametricForm | None:
+    """The :class:`ParametricForm` re-derived from the stored expressions (the analysis and the lifting
+    are redone, never read); it must give as many vertices as are stored."""
     if par is None:
         return None
+    n, q, m, p, ny = dims
     params = {k: ((v["value"], v["value"]) if "value" in v else (v["min"], v["max"]))
               for k, v in par["parameters"].items()}
     compiled, problems = {}, []
@@ -54,8 +66,14 @@ def _parametric(par: dict[str, Any] | None, n: int, m: int, p: int, ny: int) -> 
     if problems:
         raise DesignFileError(problems)
     shapes = {"A": (n, n), "B": (n, m), "H": (n, p), "C": (ny, n), "D": (ny, m), "G": (ny, p)}
-    return build_parametric({k: (float(a), float(b)) for k, (a, b) in params.items()}, compiled,
-                            par["expressions"], shapes)
+    form = build_parametric({k: (float(a), float(b)) for k, (a, b) in params.items()}, compiled,
+                            par["expressions"], shapes, scope=Scope(par.get("scope", Scope.POLYTOPE.value)),
+                            max_vertices=MAX_VERTICES_LIMIT, positions=q)
+    derived = len(form.vertex_coordinates())
+    if derived != count:
+        raise DesignFileError([("$.plant.vertices", f"{count} vertices stored, the parametric form gives "
+                                                    f"{derived} (scope '{form.scope.value}')")])
+    return form
 
 
 def _spec(doc: dict[str, Any], plant: PolytopicPlant) -> DesignSpec:
@@ -66,7 +84,10 @@ def _spec(doc: dict[str, Any], plant: PolytopicPlant) -> DesignSpec:
                       region=Region(**d["region"]), objective=Objective(d["objective"]),
                       u_max=None if not limits else tuple(limits["u_max"]),
                       solver=SolverOptions(**d["solver"]), gain=gain, gain_source=d.get("gain_source"),
-                      simulations=tuple(d.get("scenarios") or ()), description=d.get("description", ""))
+                      simulations=tuple(d.get("scenarios") or ()), description=d.get("description", ""),
+                      scope=Scope(d["scope"]) if d.get("scope") else None,
+                      max_vertices=int(d.get("max_vertices", DEFAULT_MAX_VERTICES)),
+                      source_sha256=d.get("source_sha256"))
 
 
 def _controller(c: dict[str, Any]) -> RealizedController:

@@ -1,24 +1,25 @@
 """Plants given as matrices of expressions over named (interval) parameters.
 
-Equation numbers refer to the paper in ``../shared/paper/``. With ``Phi`` interval parameters the polytope
-has ``N = 2**Phi`` vertices (Eq. (3)), the corners of the parameter box in lexicographic order (first
-parameter slowest, ``min`` before ``max``). An entry that is not affine in a parameter (``1/Ms``) makes the
-physical family differ from the convex hull of the vertices; :attr:`ParametricForm.affine` records it so
-that the checker and the report can say so.
+Equation numbers refer to the paper in ``../shared/paper/``. This module parses the parameters and the
+matrices and builds the :class:`~lmifb.model.ParametricForm`. With scope ``box`` (the default) the
+polytope of Eq. (3) has ``N = 2**c`` vertices, the corners of the coordinate box of
+:mod:`lmifb._affinity` (interval parameters, then lifted sub-expressions such as ``1/(Ms)``), in
+lexicographic order (first coordinate slowest, ``min`` before ``max``); their convex hull contains every
+physical plant of the parameter box. With scope ``polytope`` the vertices are the plants at the corners of
+the physical box and a claim holds for their convex hull only.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from ._expr import Expression, ExpressionError, parse_entry
+from ._affinity import Atom, coordinates, lift_plant
+from ._expr import MAX_MAGNITUDE, Expression, ExpressionError, parse_entry
 from .errors import DesignFileError
-from .model import ParametricForm, PlantVertex
-
-_AFFINE_POINTS = np.linspace(0.0, 1.0, 5)
+from .model import DEFAULT_MAX_VERTICES, Coordinate, ParametricForm, PlantVertex, Scope
 
 
 def parse_parameters(raw: Mapping[str, Any], path: str = "$.plant.parameters"
@@ -63,41 +64,88 @@ def compile_matrix(raw: Any, names: set[str], path: str
     return rows, problems
 
 
-def _is_affine(rows: list[list[Expression | float]], params: dict[str, tuple[float, float]],
-               name: str) -> bool:
-    lo, hi = params[name]
-    centre = {k: (a + b) / 2 for k, (a, b) in params.items()}
-    env = dict(centre, **{name: lo + (hi - lo) * _AFFINE_POINTS})
-    for row in rows:
-        for entry in row:
-            if isinstance(entry, float) or name not in entry.names_used:
-                continue
-            f = np.broadcast_to(np.asarray(entry.evaluate(env), dtype=float), _AFFINE_POINTS.shape)
-            line = f[0] + (f[-1] - f[0]) * _AFFINE_POINTS
-            if np.max(np.abs(f - line)) > 1e-10 * max(1.0, float(np.max(np.abs(f)))):
-                return False
-    return True
+def kinematic_row_problems(compiled: Mapping[str, list[list[Expression | float]]],
+                           intervals: Sequence[str], q: int) -> list[tuple[str, str]]:
+    """Entries of rows ``0..q-1`` of A, B, H that use an interval parameter (issue 16.1).
+
+    The realized controllers (Eqs. (21), (41)) are built from one ``S`` and one ``E``; if ``d' = S v + E w``
+    varied over the box, the realized loop would differ from the designed one between the vertices.
+    """
+    problems = []
+    for key in ("A", "B", "H"):
+        for i, row in enumerate((compiled.get(key) or [])[:q]):
+            for j, entry in enumerate(row):
+                used = sorted(entry.names_used & set(intervals)) if isinstance(entry, Expression) else []
+                if used:
+                    which = (f"interval parameter '{used[0]}'" if len(used) == 1
+                             else "interval parameters " + ", ".join(f"'{u}'" for u in used))
+                    problems.append((f"$.plant.{key}[{i}][{j}]",
+                                     f"depends on {which}; the kinematic rows d' = S v + E w must not depend "
+                                     f"on interval parameters (the position-only / velocity-only realization "
+                                     f"uses one S and E)"))
+    return problems
+
+
+def _check_vertex_limit(parameters: Sequence[str], atoms: Sequence[Atom], max_vertices: int) -> None:
+    count = 2 ** (len(parameters) + len(atoms))
+    if count <= max_vertices:
+        return
+    lifted = "; ".join(f"{a.expression} (first at {a.where})" for a in atoms) or "none"
+    raise DesignFileError([("$.max_vertices", (
+        f"the polytope would have 2**{len(parameters) + len(atoms)} = {count} vertices, above the limit "
+        f"max_vertices = {max_vertices}; interval parameters: {', '.join(parameters) or 'none'}; "
+        f"lifted coordinates: {lifted}"))])
 
 
 def build_parametric(params: dict[str, tuple[float, float]],
                      compiled: dict[str, list[list[Expression | float]]],
                      sources: dict[str, list[list[str]]],
-                     shapes: dict[str, tuple[int, int]]) -> ParametricForm:
-    """The :class:`ParametricForm` with per-parameter affinity recorded."""
+                     shapes: dict[str, tuple[int, int]], scope: Scope = Scope.BOX,
+                     max_vertices: int = DEFAULT_MAX_VERTICES, positions: int | None = None) -> ParametricForm:
+    """The :class:`ParametricForm`: the exact affinity analysis and, for scope ``box``, the lifting.
+
+    Raises
+    ------
+    DesignFileError
+        a kinematic row that depends on an interval parameter, more than ``max_vertices`` vertices, an
+        atom without a finite enclosure over the box, a constant that cannot be evaluated.
+    """
     intervals = tuple(k for k, (lo, hi) in params.items() if hi > lo)
-    affine = {k: all(_is_affine(rows, params, k) for rows in compiled.values()) for k in intervals}
-    return ParametricForm(parameters=params, interval_names=intervals, sources=sources,
-                          compiled=compiled, affine=affine, shapes=shapes)
+    q = shapes["A"][0] // 2 if positions is None else int(positions)
+    problems = kinematic_row_problems(compiled, intervals, q)
+    if problems:
+        raise DesignFileError(problems)
+    lifting = lift_plant(compiled, intervals, {k: lo for k, (lo, hi) in params.items() if lo == hi})
+    common = {"parameters": params, "interval_names": intervals, "sources": sources,
+              "compiled": compiled, "shapes": shapes, "scope": scope, "multi_affine": lifting.multi_affine}
+    if scope is Scope.POLYTOPE:
+        _check_vertex_limit(intervals, (), max_vertices)
+        corners = tuple(Coordinate(n, "parameter", n, *params[n], key=n) for n in intervals)
+        return ParametricForm(coordinates=corners, **common)
+    _check_vertex_limit(lifting.parameters, lifting.atoms, max_vertices)
+    return ParametricForm(coordinates=coordinates(lifting, params), lifted=lifting.entries, **common)
 
 
-def corner_vertices(form: ParametricForm, path: str = "$.plant") -> list[PlantVertex]:
-    """Evaluate the plant at every corner of the parameter box (the polytope's vertices)."""
+def polytope_vertices(form: ParametricForm, path: str = "$.plant") -> list[PlantVertex]:
+    """The polytope's vertices, in :meth:`ParametricForm.vertex_coordinates` order.
+
+    Scope ``box``: the multi-affine (lifted) entries at the corners of the coordinate box. Scope
+    ``polytope``: the plant at the corners of the physical box.
+    """
     out = []
-    for corner in form.corners() or [{}]:
-        try:
-            out.append(form.evaluate(corner))
-        except ExpressionError as exc:
-            raise DesignFileError([(path, f"at parameters {corner}: {exc}")]) from None
+    if form.scope is Scope.POLYTOPE:
+        for corner in form.corners() or [{}]:
+            try:
+                out.append(form.evaluate(corner))
+            except ExpressionError as exc:
+                raise DesignFileError([(path, f"at parameters {corner}: {exc}")]) from None
+        return out
+    for i, corner in enumerate(form.vertex_coordinates()):
+        vertex = form.evaluate_lifted(corner)
+        if not all(np.all(np.isfinite(m)) and np.all(np.abs(m) <= MAX_MAGNITUDE)
+                   for m in vertex.as_dict().values()):
+            raise DesignFileError([(path, f"vertex {i + 1} (coordinates {corner}) is not finite")])
+        out.append(vertex)
     return out
 
 

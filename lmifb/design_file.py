@@ -5,12 +5,15 @@ problem is reported with its JSON path, never as a traceback:
 
 1. strict JSON: duplicate keys, ``NaN``/``Infinity`` and numbers that overflow (``1e400``) are errors;
 2. the JSON Schema (unknown keys, types, ranges);
-3. meaning: expressions, shapes, the kinematic structure ``d' = S v + E w``, gain shape in audit mode,
-   simulation scenarios.
+3. meaning: expressions, shapes, the kinematic structure ``d' = S v + E w`` (whose rows may not depend
+   on interval parameters), the exact affinity analysis and lifting of the parameter box (``scope``,
+   ``max_vertices``, :mod:`lmifb._affinity`), gain shape in audit mode, simulation scenarios.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -21,16 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from ._expr import ExpressionError
 from ._parametric import (
     build_parametric,
     compile_matrix,
-    corner_vertices,
     parse_parameters,
+    polytope_vertices,
     source_strings,
 )
 from .errors import AssumptionError, DesignFileError
-from .model import MATRICES, PolytopicPlant, plant_from_vertices
+from .model import DEFAULT_MAX_VERTICES, MATRICES, PolytopicPlant, Scope, plant_from_vertices
 from .scenarios import validate_scenarios
 from .spec import DesignSpec, Feedback, Objective, Region, SolverOptions
 
@@ -137,16 +139,37 @@ def load_design(source: str | os.PathLike[str] | Mapping[str, Any]) -> DesignSpe
     problems = schema_problems(doc)
     if problems:
         raise DesignFileError(problems, label)
-    try:
-        return _build_spec(doc)
+    try:     # hashed once valid: a NaN is reported at its path first, not as "not a JSON document"
+        return dataclasses.replace(_build_spec(doc), source_sha256=canonical_sha256(doc))
     except DesignFileError as exc:
         raise DesignFileError(exc.problems, label) from None
     except AssumptionError as exc:
         raise AssumptionError(f"{label + ': ' if label else ''}{exc}") from None
 
 
+def canonical_sha256(doc: Mapping[str, Any]) -> str:
+    """sha256 (hex) of the canonical JSON text of a design document (sorted keys, no spaces, UTF-8),
+    stored as ``design.source_sha256`` in results.json to bind a result to its design."""
+    try:
+        text = json.dumps(doc, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise DesignFileError([("$", f"not a JSON document: {exc}")]) from None
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _scope(doc: Mapping[str, Any]) -> Scope:
+    if "vertices" not in doc["plant"]:
+        return Scope(doc.get("scope", Scope.BOX.value))
+    if doc.get("scope") == Scope.BOX.value:
+        raise DesignFileError([("$.scope", "'box' needs a parameter box (plant.parameters with A, B as "
+                                           "expressions); a plant given by its vertices has only the "
+                                           "polytope: use 'polytope'")])
+    return Scope.POLYTOPE
+
+
 def _build_spec(doc: dict[str, Any]) -> DesignSpec:
-    plant = build_plant(doc["plant"], doc.get("output"))
+    max_vertices = int(doc.get("max_vertices", DEFAULT_MAX_VERTICES))
+    plant = build_plant(doc["plant"], doc.get("output"), _scope(doc), max_vertices)
     region = Region(**{k: (None if v is None else float(v)) for k, v in (doc.get("region") or {}).items()})
     problems = region.problems()
     feedback = Feedback(doc["feedback"])
@@ -166,7 +189,8 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
     return DesignSpec(name=doc["name"], plant=plant, feedback=feedback, region=region,
                       objective=objective, u_max=None if u_max is None else tuple(map(float, u_max)),
                       solver=SolverOptions(**(doc.get("solver") or {})), gain=gain,
-                      gain_source=gain_source, simulations=sims, description=doc.get("description", ""))
+                      gain_source=gain_source, simulations=sims, description=doc.get("description", ""),
+                      scope=_scope(doc), max_vertices=max_vertices)
 
 
 def _gain(raw: Any, plant: PolytopicPlant, feedback: Feedback, problems: list[tuple[str, str]]
@@ -196,8 +220,13 @@ def _simulation_problems(sims: list[Any], plant: PolytopicPlant, has_u_max: bool
                               vertex_count=len(plant.vertices), has_u_max=has_u_max)
 
 
-def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None) -> PolytopicPlant:
-    """:class:`PolytopicPlant` from the ``plant`` and ``output`` blocks of a design file."""
+def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None, scope: Scope = Scope.BOX,
+                max_vertices: int = DEFAULT_MAX_VERTICES) -> PolytopicPlant:
+    """:class:`PolytopicPlant` from the ``plant`` and ``output`` blocks of a design file.
+
+    ``scope`` and ``max_vertices`` are the top-level fields of the same names (see
+    :func:`lmifb._parametric.build_parametric`); a plant given by its vertices has no parameter box.
+    """
     names = dict(raw.get("names") or {})
     if output and output.get("names") is not None:
         names["outputs"] = output["names"]
@@ -223,11 +252,9 @@ def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None) -> Pol
         if key not in sources and rows and cols:   # an omitted block (e.g. output.G) is zero; results.json
             compiled[key] = [[0.0] * cols for _ in range(rows)]      # must still hold its expressions
             sources[key] = [["0.0"] * cols for _ in range(rows)]
-    try:
-        form = build_parametric(params, compiled, sources, shapes)
-    except ExpressionError as exc:   # finite at the corners, not inside the box (e.g. 1/(m - 0.1))
-        raise DesignFileError([("$.plant", f"inside the parameter box: {exc}")]) from None
-    verts = [v.as_dict() for v in corner_vertices(form)]
+    form = build_parametric(params, compiled, sources, shapes, scope=scope, max_vertices=max_vertices,
+                            positions=raw.get("positions"))
+    verts = [v.as_dict() for v in polytope_vertices(form)]
     return plant_from_vertices(verts, positions=raw.get("positions"), names=names, parametric=form)
 
 
@@ -279,5 +306,5 @@ def _vertex_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None,
     return plant_from_vertices(verts, positions=raw.get("positions"), names=names)
 
 
-__all__ = ["DESIGN_SCHEMA", "load_design", "parse_json_text", "read_json_file", "schema",
+__all__ = ["DESIGN_SCHEMA", "canonical_sha256", "load_design", "parse_json_text", "read_json_file", "schema",
            "schema_problems", "build_plant", "MATRICES"]

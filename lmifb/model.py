@@ -15,8 +15,9 @@ velocity-like states ``v`` with the kinematic relation :math:`\\dot d = S v + E 
 
 from __future__ import annotations
 
+import enum
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,6 +27,8 @@ from ._expr import Expression
 from .errors import AssumptionError, DesignFileError
 
 MATRICES = ("A", "B", "H", "C", "D", "G")
+DEFAULT_MAX_VERTICES = 256       # design.json "max_vertices" (allowed 1..MAX_VERTICES_LIMIT)
+MAX_VERTICES_LIMIT = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,16 +46,56 @@ class PlantVertex:
         return {k: getattr(self, k) for k in MATRICES}
 
 
+class Scope(enum.Enum):
+    """Which plants a claim is about (design.json ``"scope"``)."""
+
+    BOX = "box"             # every physical plant of the parameter box (lifted polytope, issue 10)
+    POLYTOPE = "polytope"   # only the convex hull of the plants at the corners of the box
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    """One coordinate of the polytope: an interval parameter or a lifted sub-expression (its range is a
+    rigorous enclosure over the box, :mod:`lmifb._affinity`)."""
+
+    name: str
+    kind: str                      # "parameter" | "lifted"
+    expression: str
+    lo: float
+    hi: float
+    key: str = field(default="", repr=False, compare=False)   # the analysis' canonical key
+
+    def to_json(self) -> dict[str, Any]:
+        return {"name": self.name, "kind": self.kind, "expression": self.expression,
+                "min": self.lo, "max": self.hi}
+
+
+Entry = Callable[[Mapping[str, float]], float] | float
+
+
 @dataclass(frozen=True, eq=False)
 class ParametricForm:
-    """The plant as expressions over named parameters; intervals span the physical parameter box."""
+    """The plant as expressions over named parameters; intervals span the physical parameter box.
+
+    ``coordinates`` are the polytope's coordinates and ``lifted`` the entries as multi-affine functions of
+    them (scope ``box``); with scope ``polytope`` the coordinates are the interval parameters and the
+    vertices the plants at the corners of the box.
+    """
 
     parameters: dict[str, tuple[float, float]]
     interval_names: tuple[str, ...]
     sources: dict[str, list[list[str]]]
     compiled: dict[str, list[list[Expression | float]]] = field(repr=False)
-    affine: dict[str, bool]
     shapes: dict[str, tuple[int, int]]
+    scope: Scope = Scope.BOX
+    coordinates: tuple[Coordinate, ...] = ()
+    lifted: dict[str, list[list[Entry]]] = field(default_factory=dict, repr=False)
+    multi_affine: bool = True
+
+    @property
+    def has_lifting(self) -> bool:
+        """Whether some coordinate is a lifted sub-expression (the vertices are then not physical plants)."""
+        return any(c.kind == "lifted" for c in self.coordinates)
 
     def evaluate(self, values: Mapping[str, float]) -> PlantVertex:
         """Plant matrices at one point of the parameter box (missing names take their nominal value)."""
@@ -63,17 +106,31 @@ class ParametricForm:
         return PlantVertex(**mats)
 
     def corners(self) -> list[dict[str, float]]:
-        """Interval corners, lexicographic, first parameter slowest, min before max."""
+        """Interval corners of the physical box, lexicographic, first parameter slowest, min before max."""
         ends = [self.parameters[n] for n in self.interval_names]
         return [dict(zip(self.interval_names, c, strict=True)) for c in itertools.product(*ends)]
 
+    def vertex_coordinates(self) -> list[dict[str, float]]:
+        """Corners of the coordinate box, ``{name: value}``, in vertex order (first coordinate slowest)."""
+        names = [c.name for c in self.coordinates]
+        return [dict(zip(names, corner, strict=True))
+                for corner in itertools.product(*[(c.lo, c.hi) for c in self.coordinates])]
 
-def _evaluate_rows(rows: list[list[Expression | float]], env: Mapping[str, float],
-                   shape: tuple[int, int]) -> np.ndarray:
+    def evaluate_lifted(self, coordinates: Mapping[str, float]) -> PlantVertex:
+        """Plant matrices of the multi-affine (lifted) form at one point of the coordinate box."""
+        env = {c.key: coordinates[c.name] for c in self.coordinates}
+        mats = {key: _evaluate_rows(self.lifted.get(key, []), env, self.shapes[key]) for key in MATRICES}
+        return PlantVertex(**mats)
+
+
+def _evaluate_rows(rows: list[list[Any]], env: Mapping[str, float], shape: tuple[int, int]) -> np.ndarray:
     out = np.zeros(shape)
     for i, row in enumerate(rows):
         for j, entry in enumerate(row):
-            out[i, j] = entry if isinstance(entry, float) else float(entry.evaluate(env))
+            if isinstance(entry, float):
+                out[i, j] = entry
+            else:
+                out[i, j] = float(entry.evaluate(env) if isinstance(entry, Expression) else entry(env))
     return out
 
 

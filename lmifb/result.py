@@ -14,7 +14,7 @@ import numpy as np
 
 from ._from_json import _arr, _controller, _spec, _vertex, plant_from_json
 from .errors import DesignFileError
-from .model import MATRICES, PlantVertex, PolytopicPlant
+from .model import MATRICES, ParametricForm, PlantVertex, PolytopicPlant
 from .realization import RealizedController
 from .spec import DesignSpec, Feedback, Objective
 
@@ -137,13 +137,27 @@ def plant_to_json(plant: PolytopicPlant) -> dict[str, Any]:
                   "disturbances": list(plant.disturbance_names), "outputs": list(plant.output_names)},
         "vertices": [_vertex_json(v) for v in plant.vertices],
         "S": plant.S.tolist(), "E": np.asarray(plant.E).tolist(), "canonical": plant.canonical,
-        "parametric": None if par is None else {
-            "parameters": {k: ({"value": lo} if lo == hi else {"min": lo, "max": hi})
-                           for k, (lo, hi) in par.parameters.items()},
-            "interval_parameters": list(par.interval_names),
-            "vertex_parameters": par.corners(),
-            "expressions": {k: par.sources[k] for k in par.sources},
-            "affine": dict(par.affine)}}
+        "parametric": None if par is None else parametric_to_json(par)}
+
+
+def parametric_to_json(par: ParametricForm) -> dict[str, Any]:
+    """The ``plant.parametric`` block: the box, the expressions, the scope and the polytope's coordinates.
+
+    ``vertex_parameters`` (the physical corner of each vertex) exists only without lifted coordinates,
+    where every vertex is a physical plant. ``multi_affine`` is informational; checkers re-derive it.
+    """
+    out: dict[str, Any] = {
+        "parameters": {k: ({"value": lo} if lo == hi else {"min": lo, "max": hi})
+                       for k, (lo, hi) in par.parameters.items()},
+        "interval_parameters": list(par.interval_names),
+        "expressions": {k: par.sources[k] for k in par.sources},
+        "scope": par.scope.value,
+        "coordinates": [c.to_json() for c in par.coordinates],
+        "vertex_coordinates": par.vertex_coordinates(),
+        "multi_affine": par.multi_affine}
+    if not par.has_lifting:
+        out["vertex_parameters"] = par.vertex_coordinates()
+    return out
 
 
 def versions() -> dict[str, str]:
@@ -159,4 +173,5 @@ def versions() -> dict[str, str]:
     return out
 
 
-__all__ = ["Design", "Feedback", "RESULT_SCHEMA", "SolverReport", "plant_to_json", "versions"]
+__all__ = ["Design", "Feedback", "RESULT_SCHEMA", "SolverReport", "parametric_to_json", "plant_to_json",
+           "versions"]

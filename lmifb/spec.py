@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from .model import PolytopicPlant
+from .errors import DesignFileError
+from .model import DEFAULT_MAX_VERTICES, MAX_VERTICES_LIMIT, PolytopicPlant, Scope
 
 
 class Feedback(enum.Enum):
@@ -88,6 +89,20 @@ class DesignSpec:
     gain_source: str | None = None
     simulations: tuple[dict[str, Any], ...] = field(default_factory=tuple)
     description: str = ""
+    scope: Scope | None = None          # None: the plant's (box for a parametric plant, else polytope)
+    max_vertices: int = DEFAULT_MAX_VERTICES
+    source_sha256: str | None = None    # of the canonical design.json; None when built from Python objects
+
+    def __post_init__(self) -> None:
+        own = self.plant.parametric.scope if self.plant.parametric is not None else Scope.POLYTOPE
+        if self.scope is None:
+            object.__setattr__(self, "scope", own)
+        elif Scope(self.scope) is not own:
+            raise DesignFileError([("$.scope", f"'{Scope(self.scope).value}' differs from the plant's scope "
+                                               f"'{own.value}' (build the plant with the same scope)")])
+        if not 1 <= self.max_vertices <= MAX_VERTICES_LIMIT:
+            raise DesignFileError([("$.max_vertices", f"must be in 1..{MAX_VERTICES_LIMIT}, "
+                                                      f"got {self.max_vertices}")])
 
     @property
     def mode(self) -> str:
@@ -103,4 +118,6 @@ class DesignSpec:
                 "region": self.region.to_json(), "mode": self.mode,
                 "limits": None if self.u_max is None else {"u_max": list(self.u_max)},
                 "solver": self.solver.to_json(), "description": self.description,
-                "gain_source": self.gain_source, "scenarios": list(self.simulations)}
+                "gain_source": self.gain_source, "scenarios": list(self.simulations),
+                "scope": Scope(self.scope).value, "max_vertices": self.max_vertices,
+                "source_sha256": self.source_sha256}

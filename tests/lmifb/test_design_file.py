@@ -177,16 +177,24 @@ def test_every_bad_entry_is_reported_at_once() -> None:
 
 
 def test_exponent_tower_is_refused() -> None:
+    # a constant entry is evaluated by the affinity analysis, which names the entry (no longer a corner)
     doc = _doc()
     doc["plant"]["A"][3][1] = "10**10**10"
-    with pytest.raises(DesignFileError, match=r"\$\.plant: at parameters .*'10\*\*10\*\*10'.*exponent .* is too large"):
+    with pytest.raises(DesignFileError, match=r"\$\.plant\.A\[3\]\[1\]: '10 \*\* 10 \*\* 10': exponent .* is too large"):
         load_design(doc)
 
 
-def test_division_by_zero_at_a_corner_is_refused() -> None:
+def test_division_by_a_constant_zero_is_refused() -> None:
     doc = _doc("pendulum_position")
     doc["plant"]["A"][1][0] = "-g/(l - 0.5)"
-    with pytest.raises(DesignFileError, match=r"\$\.plant: at parameters .*cannot be evaluated"):
+    with pytest.raises(DesignFileError, match=r"\$\.plant\.A\[1\]\[0\]: '-g / \(l - 0.5\)' cannot be evaluated"):
+        load_design(doc)
+
+
+def test_division_of_a_parameter_by_a_constant_zero_is_refused() -> None:
+    doc = _doc()
+    doc["plant"]["A"][2][0] = "-Ms/(bus - 5)"
+    with pytest.raises(DesignFileError, match=r"\$\.plant\.A\[2\]\[0\]: division by zero: bus - 5 = 0"):
         load_design(doc)
 
 
@@ -292,26 +300,36 @@ def test_audit_gain_is_kept() -> None:
     np.testing.assert_array_equal(spec.gain, [[1, 2, 3, 4, 5]])
 
 
-@pytest.mark.parametrize(("row", "col", "value", "message"), [
-    (0, 0, 1.0, r"A\[:q,:q\] must be 0"),
-    (0, 2, "1 + 0*Ms", None),
-])
-def test_kinematic_violation_in_a_file(tmp_path: Path, row: int, col: int, value: Any,
-                                       message: str | None) -> None:
+def test_kinematic_violation_in_a_file(tmp_path: Path) -> None:
     doc = _doc()
-    doc["plant"]["A"][row][col] = value
-    if message is None:      # same S at every vertex: accepted
-        load_design(doc)
-        return
+    doc["plant"]["A"][0][0] = 1.0
     path = tmp_path / "design.json"
     path.write_text(json.dumps(doc))
-    with pytest.raises(AssumptionError, match=rf"{_escape(str(path))}: kinematic structure: {message}"):
+    with pytest.raises(AssumptionError, match=rf"{_escape(str(path))}: kinematic structure: A\[:q,:q\] must be 0"):
         load_design(path)
 
 
-@pytest.mark.parametrize(("change", "message"), [
-    (("A", 0, 2, "Ms"), r"S = A\[:q,q:\] must be the same at every vertex; vertex 2 differs"),
-    (("H", 1, 0, "-Ms"), r"E = H\[:q\] must be the same at every vertex; vertex 2 differs"),
+@pytest.mark.parametrize(("key", "row", "col", "value"), [
+    ("A", 0, 2, "1 + 0*Ms"),     # the same S at both corners, but decided on the tree: refused (issue 16.1)
+    ("A", 0, 2, "Ms"),
+    ("H", 1, 0, "-Ms"),
+    ("B", 1, 0, "0*Ms"),
+])
+def test_kinematic_rows_must_not_depend_on_interval_parameters(key: str, row: int, col: int, value: str) -> None:
+    doc = _doc()
+    doc["plant"][key][row][col] = value
+    _refused(doc, f"$.plant.{key}[{row}][{col}]",
+             r"depends on interval parameter 'Ms'; the kinematic rows d' = S v \+ E w must not depend on "
+             r"interval parameters \(the position-only / velocity-only realization uses one S and E\)")
+
+
+def test_kinematic_rows_may_use_fixed_parameters() -> None:
+    doc = _doc()
+    doc["plant"]["A"][0][2] = "Mus"          # fixed parameter (value 1): a constant, accepted
+    assert load_design(doc).plant.S[0, 0] == 1.0
+
+
+@pytest.mark.parametrize(("change", "message"), [      # parameter-dependent rows: the test above
     (("B", 1, 0, "0.5"), r"B\[:q\] must be 0"),
     (("A", 1, 2, "1"), r"S = A\[:q,q:\] must be invertible"),
 ])

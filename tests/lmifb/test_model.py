@@ -18,9 +18,9 @@ from hypothesis import strategies as st
 from strategies import mechanical_plants
 
 from lmifb import AssumptionError, DesignFileError, plant_from_statespace, plant_from_vertices
-from lmifb._parametric import compile_matrix, corner_vertices, parse_parameters
+from lmifb._parametric import compile_matrix, parse_parameters, polytope_vertices
 from lmifb.design_file import build_plant
-from lmifb.model import ParametricForm
+from lmifb.model import ParametricForm, Scope
 
 SUSPENSION_PARAMETERS = {"Ms": {"min": 1.455, "max": 2.45}, "Mus": 1.0, "ks": 900, "kus": 2500,
                          "bs": 7.5, "bus": 5}
@@ -195,11 +195,20 @@ def _suspension_plant():
                         "H": SUSPENSION_H, "positions": 2}, {"C": [[1, 0, 0, 0]]})
 
 
-def test_suspension_is_not_affine_in_ms() -> None:
-    par = _suspension_plant().parametric
-    assert par is not None
-    assert par.interval_names == ("Ms",)
-    assert par.affine == {"Ms": False}            # 1/Ms, Eq. (61)
+def test_suspension_is_reparametrized_by_one_over_ms() -> None:
+    # Ms occurs only as /Ms (Eq. (61)): one lifted coordinate 1/Ms, whose two ends are the physical plants
+    plant = _suspension_plant()
+    par = plant.parametric
+    assert par is not None and par.interval_names == ("Ms",)
+    assert not par.multi_affine
+    assert [(c.name, c.kind) for c in par.coordinates] == [("1/(Ms)", "lifted")]
+    (c,) = par.coordinates
+    assert c.lo <= 1 / 2.45 and c.hi >= 1 / 1.455
+    assert c.lo == pytest.approx(1 / 2.45, rel=1e-15) and c.hi == pytest.approx(1 / 1.455, rel=1e-15)
+    assert len(plant.vertices) == 2
+    for vertex, ms in zip(plant.vertices, (2.45, 1.455), strict=True):   # min of 1/Ms is Ms = 2.45
+        np.testing.assert_allclose(vertex.A[2], [-900 / ms, 0, -7.5 / ms, 7.5 / ms], rtol=1e-14)
+        np.testing.assert_allclose(vertex.B[2], [1 / ms], rtol=1e-14)
 
 
 def test_affine_entry_is_recognized() -> None:
@@ -207,14 +216,18 @@ def test_affine_entry_is_recognized() -> None:
            "A": [[0, 1], ["-k", "-2*c + 0.5*k - k/2"]], "B": [[0], ["1 + 0*k"]]}
     par = build_plant(raw, None).parametric
     assert par is not None
-    assert par.affine == {"k": True, "c": True}
+    assert par.multi_affine
+    assert [(c.name, c.kind, c.lo, c.hi) for c in par.coordinates] == [("k", "parameter", 1.0, 3.0),
+                                                                      ("c", "parameter", 0.1, 0.2)]
 
 
-def test_mixed_affinity_is_per_parameter() -> None:
+def test_a_ratio_gets_the_numerator_and_the_reciprocal_as_coordinates() -> None:
     raw = {"parameters": {"k": {"min": 1, "max": 3}, "m": {"min": 1, "max": 2}},
            "A": [[0, 1], ["-k/m", 0]], "B": [[0], [1]]}
-    par = build_plant(raw, None).parametric
-    assert par.affine == {"k": True, "m": False}
+    plant = build_plant(raw, None)
+    assert [c.name for c in plant.parametric.coordinates] == ["k", "1/(m)"]
+    # vertices: (k, 1/m) in {1, 3} x {1/2, 1}, first coordinate slowest
+    np.testing.assert_allclose([-v.A[1, 0] for v in plant.vertices], [0.5, 1.0, 1.5, 3.0], rtol=1e-15)
 
 
 def test_vertex_order_is_lexicographic_first_parameter_slowest() -> None:
@@ -228,6 +241,7 @@ def test_vertex_order_is_lexicographic_first_parameter_slowest() -> None:
     assert [(c["a"], c["b"], c["c"]) for c in corners] == expected_corners
     assert [-v.A[1, 0] for v in plant.vertices] == [sum(c) for c in expected_corners]
     assert all(v.A[1, 1] == -7.0 for v in plant.vertices)
+    assert plant.parametric.vertex_coordinates() == corners
 
 
 def test_evaluate_uses_the_nominal_value_for_missing_names() -> None:
@@ -267,12 +281,14 @@ def test_corner_evaluation_failure_is_a_design_file_error() -> None:
     shapes = {"A": (2, 2), "B": (2, 0), "H": (2, 0), "C": (0, 2), "D": (0, 0), "G": (0, 0)}
     form = ParametricForm(parameters={"k": (0.0, 1.0)}, interval_names=("k",),
                           sources={"A": [["0", "1"], ["1/k", "0"]]}, compiled={"A": compiled},
-                          affine={"k": False}, shapes=shapes)
+                          shapes=shapes, scope=Scope.POLYTOPE, multi_affine=False)
     with pytest.raises(DesignFileError, match=r"\$\.plant: at parameters \{'k': 0.0\}: '1/k' cannot be evaluated"):
-        corner_vertices(form)
+        polytope_vertices(form)
 
 
 def test_expression_singular_on_the_box_is_a_design_file_error() -> None:
+    # the enclosure of 1/k over k in [0, 1] does not exist (the old message said "inside the parameter box")
     raw = {"parameters": {"k": {"min": 0.0, "max": 1.0}}, "A": [[0, 1], ["1/k", 0]], "B": [[0], [1]]}
-    with pytest.raises(DesignFileError, match=r"\$\.plant: inside the parameter box: '1/k' cannot be evaluated"):
+    with pytest.raises(DesignFileError, match=r"\$\.plant\.A\[1\]\[0\]: lifting 1/\(k\) over the parameter box: "
+                                              r"division by an interval containing 0"):
         build_plant(raw, None)

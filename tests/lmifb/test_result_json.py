@@ -53,10 +53,16 @@ def test_synthesized_parametric_round_trip(name: str) -> None:
     assert doc["gain"]["source"] == "synthesized" and doc["lmi"] is not None
     par = doc["plant"]["parametric"]
     assert par["interval_parameters"] == [next(iter(par["parameters"]))]
-    assert len(par["vertex_parameters"]) == len(doc["plant"]["vertices"]) == 2
+    # the mass occurs only as 1/(...): one lifted coordinate, so no physical corner per vertex
+    assert par["scope"] == "box" and par["multi_affine"] is False and "vertex_parameters" not in par
+    (coordinate,) = par["coordinates"]
+    assert coordinate["kind"] == "lifted" and coordinate["expression"].startswith("1/(")
+    assert len(par["vertex_coordinates"]) == len(doc["plant"]["vertices"]) == 2
+    assert [v[coordinate["name"]] for v in par["vertex_coordinates"]] == [coordinate["min"], coordinate["max"]]
     np.testing.assert_array_equal(back.K, d.K)
     np.testing.assert_array_equal(back.X, d.X)
-    assert back.spec.plant.parametric.affine == d.spec.plant.parametric.affine
+    assert back.spec.plant.parametric.multi_affine == d.spec.plant.parametric.multi_affine
+    assert doc["design"]["scope"] == "box" and doc["design"]["max_vertices"] == 256
 
 
 @pytest.mark.parametrize("feedback", ["position", "velocity", "state"])
