@@ -7,6 +7,7 @@ Feedback"). Heavy dependencies (cvxpy, python-control, matplotlib) are imported 
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 from .errors import AssumptionError, DesignFileError, InfeasibleError, LmifbError, SolverError
@@ -65,8 +66,6 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-
         module, attr = _LAZY[name]
         value = getattr(importlib.import_module(f".{module}", __name__), attr)
         globals()[name] = value

@@ -18,7 +18,7 @@ from .spec import Feedback
 def loop_matrices(design: Any, vertex: int) -> dict[str, tuple[np.ndarray, ...]]:
     """``{"design": (A, H, C, G), "realized": (A, H, C, G)}`` at ``vertex`` (0-based)."""
     v, a, K = design.spec.plant.vertices[vertex], design.augmented[vertex], design.K
-    out = {"design": (a.A - a.B @ K, a.H, a.C - a.D @ K, a.G)}
+    out: dict[str, tuple[np.ndarray, ...]] = {"design": (a.A - a.B @ K, a.H, a.C - a.D @ K, a.G)}
     out["realized"] = realized_matrices(design, v)
     return out
 

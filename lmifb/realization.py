@@ -100,6 +100,7 @@ def realize_position_feedback(K: np.ndarray, plant: PolytopicPlant) -> RealizedC
     """Position-only controller of Eqs. (31)-(34) (general ``S``, ``E``; see module docstring)."""
     q, m = plant.q, plant.m
     K1, K2, K3 = split_gain(K, Feedback.POSITION, q, m)
+    assert K3 is not None   # split_gain returns None only for state feedback
     L = np.linalg.solve(plant.S.T, K2.T).T                      # L = K2 S^-1
     E, has_e = plant.E, bool(np.any(plant.E))
     Bc = [-K1 + K3 @ L] + ([-K3 @ L @ E] if has_e else [])       # Eq. (34)
@@ -117,6 +118,7 @@ def realize_velocity_feedback(K: np.ndarray, plant: PolytopicPlant) -> RealizedC
     """Velocity-only controller of Fig. 5 (general ``S``, ``E``; see module docstring)."""
     q, m = plant.q, plant.m
     K1, K2, K3 = split_gain(K, Feedback.VELOCITY, q, m)
+    assert K3 is not None   # split_gain returns None only for state feedback
     has_e = bool(np.any(plant.E))
     Bc = [K3 @ K2 - K1 @ plant.S] + ([-K1 @ plant.E] if has_e else [])
     Dc = [-K3 @ K2] + ([np.zeros((m, plant.p))] if has_e else [])

@@ -53,7 +53,7 @@ PAPER_PAIRS = [
 VARIANTS = ["pendulum_upright_position.json", "mimo_building_position.json", "mimo_building_velocity.json"]
 
 # Performance outputs tried for the suspension (the paper does not state its own), Eqs. (61)-(62).
-SUSPENSION_OUTPUTS = {
+SUSPENSION_OUTPUTS: dict[str, dict[str, list[list[Any]]]] = {
     "suspension travel zs - zus": {"C": [[1, 0, 0, 0]], "D": [[0]], "G": [[0]]},
     "body position zs - zr": {"C": [[1, 1, 0, 0]], "D": [[0]], "G": [[0]]},
     "tire deflection zus - zr": {"C": [[0, 1, 0, 0]], "D": [[0]], "G": [[0]]},
@@ -135,8 +135,8 @@ def closed_loop_poles(doc: dict[str, Any]) -> list[list[list[float]]]:
     out = []
     for vertex in doc["augmented"]["vertices"]:
         eig = np.linalg.eigvals(np.asarray(vertex["A"]) - np.asarray(vertex["B"]) @ K)
-        eig = sorted(eig, key=lambda s: (-s.real, -s.imag))
-        out.append([[float(s.real), float(s.imag)] for s in eig])
+        ordered = sorted(eig, key=lambda s: (-s.real, -s.imag))
+        out.append([[float(s.real), float(s.imag)] for s in ordered])
     return out
 
 

@@ -36,6 +36,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from lmifb.errors import SolverError
+from lmifb.spec import Feedback
 
 RTOL = 1e-9
 ATOL = 1e-12
@@ -62,7 +63,7 @@ class PlantModel:
 class ControllerData:
     """Realized controller (contract ``controller``) plus the design gain ``K`` and the plant's ``S, E``."""
 
-    kind: str
+    kind: Feedback
     Ac: np.ndarray
     Bc: np.ndarray
     Cc: np.ndarray
@@ -84,7 +85,7 @@ class ControllerData:
 
     def design_states(self) -> int:
         """Extra states of the design loop: ``u`` (position) or ``z`` (velocity), none for state."""
-        return 0 if self.kind == "state" else self.K.shape[0]
+        return 0 if self.kind is Feedback.STATE else self.K.shape[0]
 
 
 @dataclass(frozen=True)
@@ -129,10 +130,10 @@ def measurements(setup: LoopSetup, x: np.ndarray, omega: np.ndarray, w: np.ndarr
     """The measurement vector ``y_m`` of the contract: position ``[d; omega]``, velocity ``[v; w]``,
     state ``x`` (works on one sample or on columns of samples)."""
     ctrl, q = setup.ctrl, setup.ctrl.q
-    if ctrl.kind == "state":
+    if ctrl.kind is Feedback.STATE:
         return x
     extra = ctrl.measured_disturbances
-    if ctrl.kind == "position":
+    if ctrl.kind is Feedback.POSITION:
         return np.concatenate([x[:q], omega[:extra]], axis=0)
     return np.concatenate([x[q:], w[:extra]], axis=0)
 
@@ -141,7 +142,7 @@ def controller_shift(setup: LoopSetup) -> np.ndarray:
     """``Bc_w`` (nc x p) when a velocity controller sees a position-type disturbance, else zeros."""
     ctrl = setup.ctrl
     shift = np.zeros((ctrl.nc, setup.plant.p))
-    if setup.position_mode and ctrl.kind == "velocity" and ctrl.measured_disturbances:
+    if setup.position_mode and ctrl.kind is Feedback.VELOCITY and ctrl.measured_disturbances:
         shift[:, : ctrl.measured_disturbances] = ctrl.Bc[:, ctrl.q:]
     return shift
 
@@ -166,9 +167,9 @@ def realized_rhs(setup: LoopSetup) -> Callable[[float, np.ndarray, SignalFn], np
 def design_input(ctrl: ControllerData, x: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Commanded input of the design loop: position ``u = c``; velocity ``u = -K [x; z]``, Eq. (39);
     state ``u = -K x``, Eq. (5)."""
-    if ctrl.kind == "position":
+    if ctrl.kind is Feedback.POSITION:
         return c
-    if ctrl.kind == "velocity":
+    if ctrl.kind is Feedback.VELOCITY:
         return -ctrl.K @ np.concatenate([x, c], axis=0)
     return -ctrl.K @ x
 
@@ -183,10 +184,10 @@ def design_rhs(setup: LoopSetup) -> Callable[[float, np.ndarray, SignalFn], np.n
         x = y[:n] + plant.shift @ omega
         c = y[n:n + nd]
         u = design_input(ctrl, x, c)
-        if ctrl.kind == "position":
+        if ctrl.kind is Feedback.POSITION:
             c_dot = -ctrl.K @ np.concatenate([x, c])  # Eq. (18)
         else:
-            c_dot = -u if ctrl.kind == "velocity" else c  # z' = -u (Fig. 4)
+            c_dot = -u if ctrl.kind is Feedback.VELOCITY else c  # z' = -u (Fig. 4)
         parts = [plant.rhs(x, setup.clip(u), w), c_dot]
         return np.concatenate(parts + ([w] if setup.extra() else []))
 

@@ -9,6 +9,7 @@ nonlinear model option covers plants such as the pendulum, Eq. (55).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,6 +18,7 @@ import numpy as np
 from lmifb.errors import DesignFileError
 from lmifb.expressions import Expression, ExpressionError, parse_entry
 from lmifb.scenarios import CORNER_WORDS, model_names
+from lmifb.spec import Feedback
 
 from ._integrator import ControllerData, PlantModel
 
@@ -55,14 +57,14 @@ def controller_data(result: Mapping[str, Any]) -> ControllerData:
     """Realized controller and design gain, shape-checked against the contract."""
     plant, ctrl = result["plant"], result["controller"]
     n, q, m, p = (int(plant[k]) for k in ("n", "q", "m", "p"))
-    kind = ctrl["kind"]
-    nc = {"position": m, "velocity": m, "state": 0}[kind]
+    kind = Feedback(ctrl["kind"])
+    nc = 0 if kind is Feedback.STATE else m
     nm = int(np.asarray(ctrl["Dc"], dtype=float).size // m) if m else 0
-    base = n if kind == "state" else q
-    if nm - base not in (0, p) or (kind == "state" and nm != n):
-        raise DesignFileError([("$.controller.Dc", f"{nm} measurements do not fit a {kind} controller "
+    base = n if kind is Feedback.STATE else q
+    if nm - base not in (0, p) or (kind is Feedback.STATE and nm != n):
+        raise DesignFileError([("$.controller.Dc", f"{nm} measurements do not fit a {kind.value} controller "
                                                    f"(expected {base} or {base + p})")])
-    n_aug = n if kind == "state" else n + m
+    n_aug = n if kind is Feedback.STATE else n + m
     return ControllerData(
         kind=kind, Ac=_matrix(ctrl["Ac"], nc, nc, "$.controller.Ac"),
         Bc=_matrix(ctrl["Bc"], nc, nm, "$.controller.Bc"), Cc=_matrix(ctrl["Cc"], m, nc, "$.controller.Cc"),
@@ -89,10 +91,12 @@ def _points(plant: Mapping[str, Any], selection: Any) -> list[dict[str, Any]]:
     """Selected plant points: ``{"label", "values", "env" | "beta"}``."""
     parametric, count = plant.get("parametric"), len(plant["vertices"])
     if parametric:
-        box = parameter_box(plant)
+        box = parameter_box(plant) or {}
         centre = {k: 0.5 * (lo + hi) for k, (lo, hi) in box.items()}
         if selection in CORNER_WORDS or isinstance(selection, list):
-            corners = parametric["vertex_parameters"]
+            corners = parametric.get("vertex_parameters") or [   # lifted coordinates: the box's corners
+                dict(zip(parametric["interval_parameters"], c, strict=True)) for c in
+                itertools.product(*(box[n] for n in parametric["interval_parameters"]))]
             chosen = range(len(corners)) if selection in CORNER_WORDS else selection
             return [{"label": f"vertex {i}", "values": {**centre, **corners[i]}} for i in chosen]
         label = "box centre" if not selection else "parameters"

@@ -22,6 +22,7 @@ import numpy as np
 
 from lmifb.errors import DesignFileError
 from lmifb.scenarios import validate_scenarios
+from lmifb.spec import Feedback
 
 from . import _integrator as loops
 from ._metrics import run_metrics
@@ -44,7 +45,7 @@ def _defaults(scenario: Mapping[str, Any], e_nonzero: bool) -> dict[str, Any]:
 
 _REQUIRED = {"plant": ("n", "q", "m", "p", "S", "E", "vertices"), "gain": ("K",),
              "controller": ("kind", "Ac", "Bc", "Cc", "Dc")}
-_KINDS = ("position", "velocity", "state")
+_KINDS = tuple(kind.value for kind in Feedback)
 
 
 def _require(result: Any) -> None:
@@ -96,9 +97,9 @@ def _initial_controller(setup: loops.LoopSetup, x: np.ndarray, omega: np.ndarray
     """
     ctrl, q, n = setup.ctrl, setup.ctrl.q, setup.plant.n
     d = x[:q]
-    if ctrl.kind == "state":
+    if ctrl.kind is Feedback.STATE:
         return np.zeros(0), np.zeros(0)
-    if ctrl.kind == "position":
+    if ctrl.kind is Feedback.POSITION:
         gain_l = np.linalg.solve(ctrl.S.T, ctrl.K[:, q:n].T).T  # L = K2 S^-1
         xi = np.zeros(ctrl.nc)
         return xi, xi - gain_l @ (d - ctrl.E @ omega)
@@ -199,7 +200,7 @@ def _simulate_point(scenario, setup, point, grid, limits) -> dict[str, Any]:
     reference = max([start] + [b for b in signal.breakpoints(duration) if b >= start])
     metrics = run_metrics(data["t"], data["x"], data["u"], reference, setup.plant.q, limits)
     return {"name": f"{scenario['name']} @ {point['label']}", "plant_point": point["values"],
-            "controller_kind": setup.ctrl.kind, "plant_model": "linear" if setup.plant.linear else "nonlinear",
+            "controller_kind": setup.ctrl.kind.value, "plant_model": "linear" if setup.plant.linear else "nonlinear",
             "disturbance_is": "position" if setup.position_mode else "w", "closed_loop_from": start,
             "t": _rows(data["t"])[0], "x": _rows(data["x"]), "u": _rows(setup.clip(data["u"])),
             "u_command": _rows(data["u"]) if setup.u_max is not None else None,
@@ -243,8 +244,9 @@ def simulate(result: dict, scenario: dict, *, path: str = "$.scenario") -> dict:
     ctrl = controller_data(result)
     full = _defaults(scenario, bool(np.any(ctrl.E)))
     grid = np.linspace(0.0, float(full["duration"]), int(full["samples"]))
-    limits = None if u_limits(result) is None else u_limits(result).tolist()
-    u_max = u_limits(result) if full["saturation"] else None
+    u_limit = u_limits(result)
+    limits = None if u_limit is None else u_limit.tolist()
+    u_max = u_limit if full["saturation"] else None
     position_mode = full["disturbance_is"] == "position" and result["plant"]["p"] > 0
     runs = []
     for point, plant in plant_models(result, full, position_mode, path):
