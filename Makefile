@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-fast bench reproduce lint clean
+.PHONY: install demo test test-fast bench reproduce lint check clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -35,6 +35,10 @@ reproduce: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check lmifb proofs_check reports tests
+
+# Lint and types; CI (.ci/run) runs this before `make test`.
+check: lint
+	$(BIN)/mypy lmifb proofs_check reports
 
 clean:
 	rm -rf lmifb-out build *.egg-info
