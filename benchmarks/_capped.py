@@ -1,7 +1,7 @@
 """Run one design in a forked child with a hard wall-clock cap (the solver's own time limit covers only
 its iterations, and lmifb may solve twice plus a fallback, so only a separate process bounds a design).
 
-Equation numbers refer to the paper in ``../shared/paper/`` (none are used here).
+Equation numbers refer to the paper cited in README.md (none are used here).
 """
 
 from __future__ import annotations

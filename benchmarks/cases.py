@@ -1,6 +1,6 @@
 """One design, one setting, one record: the unit of benchmark tasks 1 and 2.
 
-Equation numbers refer to the paper in ``../shared/paper/``. A *setting* is how the LMIs of Theorems 1-2
+Equation numbers refer to the paper cited in README.md. A *setting* is how the LMIs of Theorems 1-2
 are solved:
 
 * ``lmifb-default``: ``synthesize(spec)`` as shipped (Clarabel at its own tolerances, balanced then

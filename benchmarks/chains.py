@@ -1,6 +1,6 @@
 """Mass-spring-damper chains as lmifb design dicts (benchmark task 1).
 
-Equation numbers refer to the paper in ``../shared/paper/``. A chain of ``q`` unit masses joined by unit
+Equation numbers refer to the paper cited in README.md. A chain of ``q`` unit masses joined by unit
 springs and light dampers (mass 1 tied to the wall), state ``x = [d; v]`` (Eq. (1) with ``S = I``,
 ``E = 0``). A disturbance force acts on mass 1, the performance output is the position of mass ``q`` and ``0.1 u``.
 Uncertain masses take ``[0.8, 1.2]`` (kg); 1, 2 or 3 uncertain masses give 2, 4 or 8 vertices.

@@ -1,7 +1,7 @@
 """Benchmark task 7: ``lmifb-verify`` wall time and peak RSS, start-up imports of ``lmifb --help``
 and ``lmifb schema``.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (none are used here). Baselines measured in
+Equation numbers refer to the paper cited in README.md (none are used here). Baselines measured in
 the same run: a bare ``python -c pass`` and ``python -c "import cvxpy, control, matplotlib"`` (the floor
 below which a full verify cannot go).
 """

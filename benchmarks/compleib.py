@@ -1,6 +1,6 @@
 """COMPleib mechanical examples -> lmifb design dicts (benchmark task 2).
 
-Equation numbers refer to the paper in ``../shared/paper/``. ``data/compleib-mechanical.json`` is a copy
+Equation numbers refer to the paper cited in README.md. ``data/compleib-mechanical.json`` is a copy
 of ``../shared/benchmarks/compleib-mechanical.json`` (COMPleib r1.1, F. Leibfritz). Each example
 ``x' = A x + B1 w + B u, z = C1 x + D11 w + D12 u`` becomes a polytopic plant of Eq. (3) with two
 vertices: the stiffness part ``A[q:, :q]`` scaled by 0.9 and 1.1 (a +-10 % interval), ``H = B1``,

@@ -1,7 +1,7 @@
 """pytest-benchmark configuration: helper modules on ``sys.path`` and :func:`save`, which writes the
 records of one task to ``results/<task>.json`` (read by ``make_report.py``).
 
-Equation numbers refer to the paper in ``../shared/paper/`` (none are used here).
+Equation numbers refer to the paper cited in README.md (none are used here).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Benchmark tasks 3-6: DPP re-solve, exact H-infinity norm, gridded eigenvalues, exact LDL^T.
 
-Equation numbers refer to the paper in ``../shared/paper/``. Every function returns plain records, each
+Equation numbers refer to the paper cited in README.md. Every function returns plain records, each
 with its own baseline measured in the same call (medians over ``repeats``).
 """
 

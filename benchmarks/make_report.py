@@ -1,6 +1,6 @@
 """Regenerate ``docs/benchmarks.md`` and ``docs/figures/bench_*.png`` from ``benchmarks/results/*.json``.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (none are used here). Run after
+Equation numbers refer to the paper cited in README.md (none are used here). Run after
 ``pytest benchmarks --benchmark-only`` (``make bench`` does both). Sections whose results file is missing
 say so instead of failing.
 """

@@ -1,6 +1,6 @@
 """The baseline of benchmark task 1: the LMIs of Theorems 1-2 stated naively in cvxpy.
 
-Equation numbers refer to the paper in ``../shared/paper/``. What a user writes from the paper: a fresh
+Equation numbers refer to the paper cited in README.md. What a user writes from the paper: a fresh
 ``cp.Problem`` per design, no state scaling, no strictness margins beyond ``X >> 1e-6 I``, default
 solver settings. The answer is turned into an ordinary :class:`lmifb.result.Design`, so that
 ``proofs_check`` certifies baseline and lmifb designs in exactly the same way.

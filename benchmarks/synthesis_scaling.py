@@ -1,6 +1,6 @@
 """Benchmark task 1: synthesis scaling on mass-spring-damper chains (:mod:`chains`).
 
-Equation numbers refer to the paper in ``../shared/paper/``. For each configuration (vertices x actuators
+Equation numbers refer to the paper cited in README.md. For each configuration (vertices x actuators
 x feedback) and setting (:mod:`cases`), q grows through :data:`Q_VALUES` and stops at the first size that
 is not certified within the 60 s budget; the record says why (infeasible vs numerical).
 """

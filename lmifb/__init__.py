@@ -1,8 +1,10 @@
 """lmifb: verification-first robust LMI control of uncertain mechanical systems.
 
-Equation numbers throughout refer to the paper in ``../shared/paper/`` ("Implementations of Full State
-Feedback Robust Control Designs for Mechanical Systems Using Only Positions or Velocities Output
-Feedback"). Heavy dependencies (cvxpy, python-control, matplotlib) are imported lazily.
+Equation numbers throughout refer to the paper cited in README.md. The top level is the design core
+(model -> augmentation -> LMIs -> solution -> realization -> result); the subpackages
+:mod:`lmifb.simulation`, :mod:`lmifb.cli` and :mod:`lmifb.reproduce` use it and the core never imports
+them (``docs/architecture.md``). Heavy dependencies (cvxpy, python-control, matplotlib) are imported
+lazily.
 """
 
 from __future__ import annotations

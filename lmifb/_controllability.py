@@ -1,6 +1,6 @@
 """Preconditions of the paper's method, checked before any LMI is solved.
 
-Equation numbers refer to the paper in ``../shared/paper/``. Controllability is decided with the PBH test
+Equation numbers refer to the paper cited in README.md. Controllability is decided with the PBH test
 (``sigma_min([A - lambda I, B])`` at every eigenvalue of ``A``, relative to ``||[A B]||``), not with the
 rank of the Kalman matrix ``[B AB ... A^{n-1}B]``: for long spring-mass chains the Kalman matrix has
 singular values spanning more than 16 decades, so its numerical rank calls a controllable chain

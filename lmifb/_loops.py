@@ -1,6 +1,6 @@
 """Closed loops as python-control systems: the design loop and the realized loop.
 
-Equation numbers refer to the paper in ``../shared/paper/``. Design loop (Eq. (6) on the augmented
+Equation numbers refer to the paper cited in README.md. Design loop (Eq. (6) on the augmented
 system): ``A_aug - B_aug K``. Realized loop: plant ``x' = A x + B u + H w`` with the controller
 ``xi' = Ac xi + Bc y_m``, ``u = Cc xi + Dc y_m``; for position feedback with ``E != 0`` the exogenous
 position ``omega' = w`` is a state of the loop.

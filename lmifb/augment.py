@@ -1,6 +1,6 @@
 """Augmented design systems of the paper, one named step each (plant vertex -> design vertex).
 
-Equation numbers refer to the paper in ``../shared/paper/``.
+Equation numbers refer to the paper cited in README.md.
 
 * :func:`augment_for_position_feedback`, Eqs. (18)-(21): :math:`x_{tp} = [x; u]`, designed input
   :math:`\\dot u`,

@@ -1,6 +1,6 @@
 """Exceptions raised by lmifb.
 
-Equation numbers in lmifb refer to the paper in ``../shared/paper/``.
+Equation numbers in lmifb refer to the paper cited in README.md.
 
 Hierarchy::
 

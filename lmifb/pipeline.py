@@ -1,6 +1,6 @@
 """One call from a spec to a design: synthesis, or audit of a given gain.
 
-Equation numbers refer to the paper in ``../shared/paper/``.
+Equation numbers refer to the paper cited in README.md.
 """
 
 from __future__ import annotations

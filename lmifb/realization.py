@@ -1,6 +1,6 @@
 """From the designed full-state gain to the implemented controller: the paper's change of variables.
 
-Equation numbers refer to the paper in ``../shared/paper/``. The plant has ``d' = S v + E w`` (canonical:
+Equation numbers refer to the paper cited in README.md. The plant has ``d' = S v + E w`` (canonical:
 ``S = I``, ``E = 0``); ``omega = integral of w`` is the exogenous position (the road height ``z_r`` of the
 Quanser suspension).
 

@@ -1,7 +1,6 @@
 """Validation of simulation scenarios (the ``simulations`` list of a design file) and their disturbances.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback). The scenarios
+Equation numbers refer to the paper cited in README.md. The scenarios
 reproduce Section V: the pendulum, nonlinear model (55), released at pi/4; the Quanser suspension,
 Eqs. (61)-(62), on a 0.02 m square road, open loop until 6 s, and on a 1 -> 10 Hz chirp over 25 s.
 Every problem is reported as ``(json_path, message)``; nothing is raised here.

@@ -7,7 +7,7 @@ mirror Section V: states of the pendulum (Figs. 7-8, 10-11), the control input w
 positions ``z_s``, ``z_us`` and the road ``z_r`` (Figs. 15, 17, 23-24).
 
 Each entry of ``result["simulations"]`` is either one run (the dicts inside ``runs`` of
-``lmifb.simulate.simulate``) or a whole scenario with a ``runs`` list; both are accepted. This module
+``lmifb.simulation.simulate``) or a whole scenario with a ``runs`` list; both are accepted. This module
 reads plain data only and never imports :mod:`lmifb`; matplotlib is imported lazily with the Agg backend.
 """
 
@@ -146,7 +146,7 @@ def simulation_figures(result: dict[str, Any]) -> list[tuple[str, Figure]]:
     Parameters
     ----------
     result : dict
-        Results document whose ``simulations`` holds the output of ``lmifb.simulate.simulate``
+        Results document whose ``simulations`` holds the output of ``lmifb.simulation.simulate``
         (scenario dicts with ``runs``, or the runs themselves). ``plant.names`` labels the curves.
 
     Returns

@@ -1,6 +1,6 @@
 """LMI families of the paper, one module each: Theorem 1 (:mod:`.hinf`) and Theorem 2 (:mod:`.region`).
 
-Equation numbers refer to the paper in ``../shared/paper/``. Every builder works on numpy arrays and on
+Equation numbers refer to the paper cited in README.md. Every builder works on numpy arrays and on
 cvxpy expressions alike: it returns the nested list of blocks; the caller assembles it with ``np.block``
 (to evaluate a solution) or ``cp.bmat`` (to state a constraint).
 """

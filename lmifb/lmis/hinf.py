@@ -1,6 +1,6 @@
 """Theorem 1 of the paper (from its ref. [15]): the H-infinity guaranteed cost LMI (12).
 
-Equation numbers refer to the paper in ``../shared/paper/``. For a vertex ``i``
+Equation numbers refer to the paper cited in README.md. For a vertex ``i``
 
 .. math::
 

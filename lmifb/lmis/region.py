@@ -1,6 +1,6 @@
 """Theorem 2 of the paper (from its ref. [13], Chilali-Gahinet): D-stability in S(alpha, r, theta).
 
-Equation numbers refer to the paper in ``../shared/paper/``. With ``W = A_i X - B_i M``:
+Equation numbers refer to the paper cited in README.md. With ``W = A_i X - B_i M``:
 
 .. math::
 

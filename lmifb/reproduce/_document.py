@@ -1,7 +1,6 @@
 """``docs/reproduction.md`` from the reproduction summary: paper vs ours, figure by figure.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback). The paper's
+Equation numbers refer to the paper cited in README.md. The paper's
 printed values (gains (59), (60), (64), (65), gammas, vertex matrices (63), the claims of Section V) are
 constants here because they are what we compare against; every other number is read from the summary
 and the results documents of the run (:mod:`lmifb.reproduce`). The prose lives in :data:`TEMPLATE`.

@@ -1,6 +1,6 @@
 """PNG figures of the reproduction, one per figure of Section V of the paper (Figs. 7-12, 15-18, 23-24).
 
-Equation numbers refer to the paper in ``../shared/paper/``. Every curve is simulation data produced by
+Equation numbers refer to the paper cited in README.md. Every curve is simulation data produced by
 :mod:`lmifb.simulation` inside :mod:`lmifb.reproduce`: our design (solid) beside the paper's published
 gain (audit example, orange), the realized position-only / velocity-only controller in the loop. The
 pendulum runs use the nonlinear model (55); the suspension runs Eqs. (61)-(62) at both vertices of

@@ -1,5 +1,6 @@
 """Template of ``docs/reproduction.md`` (prose only; every number is substituted by
-:func:`lmifb.reproduce._document.render_document`). Equation numbers refer to the paper in ``../shared/paper/``."""
+:func:`lmifb.reproduce._document.render_document`). Equation numbers refer to the paper cited in
+README.md."""
 
 TEMPLATE = r"""# Reproduction of Section V of the paper
 

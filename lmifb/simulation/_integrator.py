@@ -1,7 +1,6 @@
 r"""Closed-loop right-hand sides and the piecewise integrator behind :func:`lmifb.simulation.simulate`.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback).
+Equation numbers refer to the paper cited in README.md.
 
 Two loops are integrated for every run:
 

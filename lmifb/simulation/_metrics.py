@@ -1,7 +1,6 @@
 """Time-response metrics of a simulated run (peak input, settling time, overshoot).
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback). Section V
+Equation numbers refer to the paper cited in README.md. Section V
 reads these off Figs. 7-24: the pendulum "stabilizes in less than 4 seconds", the suspension input
 "reaches a maximum value of approximately 14 N" against the +-39.2 N limit.
 """

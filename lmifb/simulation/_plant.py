@@ -1,7 +1,6 @@
 """Plant models and controller data for simulations, read from the plain results document.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback). A plant point
+Equation numbers refer to the paper cited in README.md. A plant point
 is either a physical parameter point (parametric plants: the matrix expressions are evaluated there,
 e.g. Eq. (61) at a value of ``M_s``) or a point of the polytope, Eqs. (3)-(4) (vertex-only plants). The
 nonlinear model option covers plants such as the pendulum, Eq. (55).

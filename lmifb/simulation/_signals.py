@@ -1,7 +1,6 @@
 """Disturbance signals for closed-loop simulations (road profiles, chirps, steps).
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback). Section V
+Equation numbers refer to the paper cited in README.md. Section V
 drives the Quanser suspension, Eqs. (61)-(62), with a 0.02 m square road and a 1 -> 10 Hz chirp over 25 s.
 
 A signal is a vector of ``p`` channels; a ``disturbance`` object is validated by

@@ -1,7 +1,6 @@
 """Closed-loop simulation of a results document: realized controller versus design loop.
 
-Equation numbers refer to the paper in ``../shared/paper/`` (Implementations of Full State Feedback Robust
-Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback), Section V:
+Equation numbers refer to the paper cited in README.md, Section V:
 the pendulum, nonlinear model (55), released at pi/4, and the Quanser suspension, Eqs. (61)-(62), on a
 0.02 m square road (open loop until 6 s) and a 1 -> 10 Hz chirp over 25 s.
 

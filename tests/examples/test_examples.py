@@ -1,6 +1,6 @@
 """Every shipped example runs through ``lmifb-verify`` and ends with its documented exit code.
 
-Equation numbers refer to the paper in ``../shared/paper/``. ``EXPECTED_EXIT`` is the table of
+Equation numbers refer to the paper cited in README.md. ``EXPECTED_EXIT`` is the table of
 ``docs/reproduction.md`` ("Verdict of every shipped example"); the audit of the paper's K_tv (65) fails
 the pole checks of the region alpha = 6 (slowest pole -5.93 / -5.61), hence exit code 1.
 """

@@ -1,7 +1,7 @@
 """End-to-end properties: every design the synthesizer calls successful is certified by proofs_check,
 and the verdict does not depend on the units of the states.
 
-Equation numbers refer to the paper in ``../shared/paper/``. The checker is independent of lmifb (it
+Equation numbers refer to the paper cited in README.md. The checker is independent of lmifb (it
 reads only the JSON); these tests make the two agree on random plants (hypothesis, tests/strategies.py).
 """
 

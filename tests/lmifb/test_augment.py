@@ -1,6 +1,6 @@
 """Tests of lmifb.augment: the design systems of Eqs. (18)-(21) (position) and (37)-(38) (velocity).
 
-Equation numbers refer to the paper in ``../shared/paper/``. The plant numbers are the paper's: pendulum
+Equation numbers refer to the paper cited in README.md. The plant numbers are the paper's: pendulum
 Eq. (58) and the Quanser suspension, Eq. (61) with Table 1. The printed vertices (63) disagree with (61)
 in ``B`` and ``H`` (``B_1 = [0, 0.7, 0, -1]^T``, ``H = [0, 0, -1, 5]^T``, rows shifted), so the expectation
 here is computed by hand from (61) and Table 1; only ``A`` is compared with (63) as printed.

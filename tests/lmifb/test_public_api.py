@@ -1,6 +1,6 @@
 """Tests of the public surface of lmifb: ``__all__`` and lazy imports.
 
-Equation numbers refer to the paper in ``../shared/paper/``. ``import lmifb`` must stay light: cvxpy,
+Equation numbers refer to the paper cited in README.md. ``import lmifb`` must stay light: cvxpy,
 python-control and matplotlib are imported only when a function that needs them runs.
 """
 

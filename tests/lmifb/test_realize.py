@@ -1,7 +1,7 @@
 """Tests of lmifb.realization: the position-only (Eqs. (27)-(34)) and velocity-only (Eqs. (35)-(41), Fig. 5)
 controllers are exactly equivalent to the designed full-state loop ``A_aug - B_aug K``.
 
-Equation numbers refer to the paper in ``../shared/paper/``. The realized closed loop is assembled here
+Equation numbers refer to the paper cited in README.md. The realized closed loop is assembled here
 from ``Ac, Bc, Cc, Dc`` and the plant with the measurement vectors of docs/results-format.md
 (position ``y_m = [d; omega]``, ``omega' = w``; velocity ``y_m = [v; w]``; ``omega``/``w`` only when
 ``E != 0``), and the design loop from the augmentation formulas; neither uses ``lmifb._loops``. Plants are

@@ -1,6 +1,6 @@
 """Helpers of the CLI tests: run ``lmifb-verify`` / ``lmifb`` in-process or as console scripts.
 
-Equation numbers refer to the paper in ``../shared/paper/``. In-process runs capture stdout and stderr
+Equation numbers refer to the paper cited in README.md. In-process runs capture stdout and stderr
 with :func:`contextlib.redirect_stdout` (the CLI resolves ``sys.stdout`` at call time) and restore the
 SIGTERM handler that :func:`lmifb.cli._commands._guarded` installs, so the test process is left as it was.
 """

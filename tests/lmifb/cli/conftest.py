@@ -1,6 +1,6 @@
 """Fixtures of the CLI tests: every shipped example run once through ``lmifb-verify --json``.
 
-Equation numbers refer to the paper in ``../shared/paper/``.
+Equation numbers refer to the paper cited in README.md.
 """
 
 from __future__ import annotations

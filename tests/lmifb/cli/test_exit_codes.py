@@ -1,7 +1,7 @@
 """Every exit code of ``lmifb-verify`` (0 certified, 1 not certified / infeasible, 2 bad input, 3
 inconclusive, 4 outputs not writable), in-process and through the installed console scripts.
 
-Equation numbers refer to the paper in ``../shared/paper/``; the pendulum is Eqs. (55)-(58).
+Equation numbers refer to the paper cited in README.md; the pendulum is Eqs. (55)-(58).
 """
 
 from __future__ import annotations

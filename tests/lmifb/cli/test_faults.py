@@ -2,7 +2,7 @@
 solver that hangs past ``--timeout``; a bug inside lmifb. None of them may end certified or with a
 traceback, and the output says why.
 
-Equation numbers refer to the paper in ``../shared/paper/``; the LMIs are (14)-(15) of Theorem 2 on the
+Equation numbers refer to the paper cited in README.md; the LMIs are (14)-(15) of Theorem 2 on the
 pendulum, Eqs. (55)-(58).
 """
 

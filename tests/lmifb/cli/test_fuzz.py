@@ -1,7 +1,7 @@
 """Fuzzing ``lmifb-verify`` with mutated shipped examples: whatever the file holds, the CLI ends with an
 exit code in 0-4, never a traceback or an internal error, and a refused file (exit 2) writes nothing.
 
-Equation numbers refer to the paper in ``../shared/paper/``. Strategies (size caps): a mutation is 1-4
+Equation numbers refer to the paper cited in README.md. Strategies (size caps): a mutation is 1-4
 edits, each deleting a key, replacing a node by random JSON (nesting <= 3, <= 5 items per container,
 text <= 20 characters), putting a random string (<= 30 characters) into a matrix entry, or changing a
 number's type; a text case truncates the serialized file or overwrites up to 8 characters. Runs use

@@ -4,7 +4,7 @@ the chain is controllable (PBH). lmifb-verify may certify, refute or call them i
 never refuse them as bad input, crash, or certify something proofs_check did not pass; the measured
 outcomes are in docs/reliability.md.
 
-Equation numbers refer to the paper in ``../shared/paper/``: the plants are of the form (3) with the
+Equation numbers refer to the paper cited in README.md: the plants are of the form (3) with the
 kinematic structure d' = v (S = I, E = 0).
 """
 

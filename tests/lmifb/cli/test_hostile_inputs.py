@@ -1,7 +1,7 @@
 """Hostile and malformed design files: each exits 2 with a message naming the field (JSON path), never a
 traceback, and writes no output folder.
 
-Equation numbers refer to the paper in ``../shared/paper/``; the base designs are the pendulum,
+Equation numbers refer to the paper cited in README.md; the base designs are the pendulum,
 Eqs. (55)-(58), and a two-vertex numeric plant.
 """
 

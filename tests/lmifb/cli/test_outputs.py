@@ -2,7 +2,7 @@
 result-v1.json``, docs/results-format.md), the ``--json`` object, controller.mat, re-verification from
 the file alone, a tampered file, light imports of ``lmifb schema``/``--help``, and the atomic folder.
 
-Equation numbers refer to the paper in ``../shared/paper/``.
+Equation numbers refer to the paper cited in README.md.
 """
 
 from __future__ import annotations

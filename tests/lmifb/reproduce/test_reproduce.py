@@ -1,6 +1,6 @@
 """The reproduction script end to end at low resolution (``python -m lmifb.reproduce --low-res``).
 
-Equation numbers refer to the paper in ``../shared/paper/``: the figures correspond to Figs. 7-12,
+Equation numbers refer to the paper cited in README.md: the figures correspond to Figs. 7-12,
 15-18 and 23-24 of Section V.
 """
 

@@ -1,6 +1,6 @@
 """Tests of lmifb.simulation on hand-built results documents (docs/results-format.md).
 
-Equation numbers refer to the paper in ``../shared/paper/``. The plants are the pendulum, Eqs. (55)-(58),
+Equation numbers refer to the paper cited in README.md. The plants are the pendulum, Eqs. (55)-(58),
 with the paper's gains (59)-(60), and the Quanser suspension, Eqs. (61)-(62), with gains (64)-(65). The
 realized controllers are built here from the contract formulas, independently of lmifb's realization code.
 """
