@@ -12,7 +12,7 @@ design file with :func:`validate_scenarios`, and :mod:`lmifb.simulation` runs va
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from typing import Any, TypeGuard
 
 from ._expr import Expression, ExpressionError
@@ -224,7 +224,7 @@ def _option_problems(scenario: Mapping[str, Any], path: str, duration: float | N
     return problems
 
 
-def validate_scenarios(raw: list, *, n: int, m: int, p: int, parameter_names: Sequence[str],
+def validate_scenarios(raw: list, *, n: int, m: int, p: int, parameter_names: Collection[str],
                        path: str = "$.simulations",
                        parameter_box: Mapping[str, tuple[float, float]] | None = None,
                        vertex_count: int | None = None,
@@ -239,7 +239,7 @@ def validate_scenarios(raw: list, *, n: int, m: int, p: int, parameter_names: Se
         ``plant``, ``initialization``, ``samples`` (optional). Unknown keys are errors.
     n, m, p : int
         Plant state, input and disturbance dimensions.
-    parameter_names : sequence of str
+    parameter_names : collection of str
         Names of the plant parameters (empty for a vertex-only plant).
     path : str
         JSON path of ``raw``, used as prefix of every reported path.
