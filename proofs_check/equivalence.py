@@ -15,6 +15,55 @@ Independently, the realized loop is assembled from the plant vertex and the STOR
 ``A_aug - B_aug K`` (Eq. (6)) through the similarity ``T`` of the change of variables: controller
 matrices, ``T A_d = A_r T``, ``T H_d = H_r``, ``C_d = C_r T``, transfer functions, trajectories, and the
 decay of a wrong initialization. These hold for any gain, stabilizing or not.
+
+Thresholds. No threshold is a fixed number: each is an a-priori bound of the floating-point error of the
+two computations being compared, derived from the conditioning of this problem (``u`` is the unit
+roundoff ``eps / 2``, ``c = 32`` a safety factor for the constants of the textbook bounds, ``N`` the
+dimension involved):
+
+* ``equivalence.controller`` -- each controller matrix ``Y`` is a sum of products of ``K1, K2, K3, L, S,
+  E`` with ``L = K2 S^-1`` (position) or ``K1, K2 = K3^-1 K[:, :n]`` (velocity). With the componentwise
+  bound ``|fl(Y) - Y| <= N u sum |factors|`` and the relative error ``N u kappa`` of the solve
+  (``kappa = cond(S)`` or ``cond(K3)``), both for lmifb's computation and for ours:
+
+  .. math:: \\tau_Y = 2 c N u \\, \\kappa \\, \\| \\textstyle\\sum |\\text{factors}| \\| / \\|Y\\|.
+
+* ``equivalence.similarity`` -- the residuals are relative to ``||T|| (||A_d|| + ||A_r||)`` (etc.);
+  forming ``A_d = A_aug - B_aug K`` and ``A_r`` (plant + stored controller) costs the growth factors
+  ``g_d = (||A_aug|| + ||B_aug|| ||K||) / ||A_d||``, ``g_r`` likewise, and the stored controller may
+  differ from the exact one by ``tau_c = max_Y tau_Y`` amplified by
+  ``a = (||B_u|| (||D_c|| + ||C_c||) + ||B_c|| + ||A_c||) / (||A_d|| + ||A_r||)``:
+
+  .. math:: \\tau_{sim} = c N u (g_d + g_r) + \\tau_c \\, a.
+
+* ``equivalence.tf`` -- both transfer functions are evaluated on power-of-two balanced realizations
+  (exact similarities). At each frequency, with ``R = sI - A`` and the first-order sensitivity of
+  ``G(s) = C R^-1 H + G`` to a relative perturbation of ``A`` (a backward-stable solve is exact for
+  ``R + dR``, ``||dR|| <= c N u ||R||``; the realized loop is the similarity image of the design loop up
+  to the measured relative residual ``rho`` of ``equivalence.similarity``, amplified by
+  ``kappa(T)``):
+
+  .. math:: \\nu = (\\|R\\| + \\|A\\|)\\,\\|C R^{-1}\\|\\,\\|R^{-1} H\\| / \\|G(s)\\|, \\qquad
+            \\tau_{tf}(\\omega) = 2\\,\\bigl(c N u + \\kappa(T)\\, \\rho\\bigr)\\, \\max(\\nu_d, \\nu_r).
+
+* ``equivalence.trajectory`` -- both loops are simulated on balanced realizations (exact ZOH
+  steps ``x+ = Phi x + Gamma w``) and compared through ``T_b``, the similarity in balanced coordinates.
+  Each step commits a relative rounding error ``e = c u (N + ||A_r dt||) kappa(T_b)``; such errors are
+  not aligned from step to step, so over ``N_s`` steps they accumulate like ``sqrt(N_s)`` and are
+  amplified at most by the transient growth ``P = max_k ||Phi^k||`` of the loop. The systematic part
+  (the realized loop is the similarity image of the design loop only up to the residuals
+  ``delta = ||T_b A_d - A_r T_b|| ||T_b^-1||``, ``r_H = ||T_b H_d - H_r||``) is propagated in full.
+  With ``y_j = T_b x_j`` the design trajectory and ``w_j`` the disturbance:
+
+  .. math:: \\tau_{traj} = e\\, P \\sqrt{N_s} + \\max_k \\sum_{j < k} \\|\\Phi^{k-1-j}\\|\\,
+            dt\\,(\\delta \\|y_j\\| + r_H \\|w_j\\|) / \\max_i \\|y_i\\|.
+
+  This check is evidence that the two loops behave alike; the identity itself is
+  ``equivalence.similarity``.
+
+A difference above its threshold fails. A threshold above :data:`MAX_RELATIVE_THRESHOLD` (``1e-3``)
+is too weak to support the claim: the check is then *inconclusive* (the problem is too ill-conditioned
+for this comparison), never a pass.
 """
 
 from __future__ import annotations
@@ -22,14 +71,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
+from scipy.linalg import expm, matrix_balance
 
-from ._check import Check
+from ._check import Check, Status
 from ._data import ResultData, Vertex
-from .augment import closed_loop
+from .augment import augment, closed_loop
 
-THRESHOLD = 1e-10
-EPS = np.finfo(float).eps
+EPS = float(np.finfo(float).eps)
+UNIT_ROUNDOFF = EPS / 2
+SAFETY = 32.0
+#: No equivalence check passes with a relative threshold above this.
+MAX_RELATIVE_THRESHOLD = 1e-3
 
 
 def _uses_w(data: ResultData) -> bool:
@@ -144,24 +196,103 @@ def _rel(a: np.ndarray, b: np.ndarray, scale: float) -> float:
 
 
 def _gap_check(cid: str, title: str, rel: float, threshold: float, evidence: dict) -> Check:
-    return Check.from_margin(cid, "equivalence", title, threshold - rel, 0.0,
-                             {**evidence, "relative_difference": rel, "threshold": threshold})
+    """Fail above the threshold; pass below it only if the threshold itself is meaningful
+    (``<= MAX_RELATIVE_THRESHOLD``), else inconclusive."""
+    evidence = {**evidence, "relative_difference": rel, "threshold": threshold,
+                "max_threshold": MAX_RELATIVE_THRESHOLD}
+    if not math.isfinite(rel) or rel > threshold:
+        margin = threshold - rel if math.isfinite(rel) else -math.inf
+        return Check(id=cid, family="equivalence", title=title, status=Status.FAIL, margin=margin,
+                     tolerance=0.0, evidence=evidence)
+    if threshold > MAX_RELATIVE_THRESHOLD:
+        evidence["reason"] = (f"the error bound {threshold:.3g} exceeds {MAX_RELATIVE_THRESHOLD:g}: "
+                              "too ill-conditioned for this comparison to decide")
+        return Check(id=cid, family="equivalence", title=title, status=Status.INCONCLUSIVE,
+                     margin=threshold - rel, tolerance=threshold, evidence=evidence)
+    return Check(id=cid, family="equivalence", title=title, status=Status.PASS, margin=threshold - rel,
+                 tolerance=0.0, evidence=evidence)
+
+
+def _norm(a: np.ndarray) -> float:
+    return float(np.linalg.norm(a, 2)) if a.size else 0.0
+
+
+def _solve_condition(data: ResultData) -> float:
+    """Condition of the solve of the change of variables, on the equilibrated matrix: ``S``
+    (position, ``L = K2 S^-1``), ``K3`` (velocity, ``K1, K2 = K3^-1 ...``); 1 for state feedback."""
+    if data.feedback == "state":
+        return 1.0
+    M = data.S if data.feedback == "position" else data.K[:, data.n:]
+    D = np.asarray(M, dtype=float)
+    for _ in range(4):
+        r = np.max(np.abs(D), axis=1)
+        D = D / np.exp2(np.round(np.log2(np.where(r > 0, r, 1.0))))[:, None]
+        c = np.max(np.abs(D), axis=0)
+        D = D / np.exp2(np.round(np.log2(np.where(c > 0, c, 1.0))))[None, :]
+    return float(np.linalg.cond(D))
+
+
+def _factor_scales(data: ResultData) -> dict[str, float]:
+    """``|| sum |factors| ||`` of each controller matrix (the scale of its rounding error)."""
+    K1, K2, K3 = (np.abs(b) if b is not None else None for b in gain_blocks(data))
+    S, E = np.abs(data.S), np.abs(data.E)
+    if data.feedback == "state":
+        return {"Ac": 0.0, "Bc": 0.0, "Cc": 0.0, "Dc": _norm(np.abs(data.K))}
+    if data.feedback == "position":
+        L = np.abs(np.linalg.solve(data.S.T, gain_blocks(data)[1].T).T)
+        out = {"Ac": _norm(K3), "Cc": 1.0, "Bc": _norm(K1 + K3 @ L), "Dc": _norm(L)}
+        if _uses_w(data):
+            out["Bc"] = max(out["Bc"], _norm(K3 @ L @ E))
+            out["Dc"] = max(out["Dc"], _norm(L @ E))
+        return out
+    out = {"Ac": _norm(K3), "Cc": _norm(K3), "Bc": _norm(K3 @ K2 + K1 @ S), "Dc": _norm(K3 @ K2)}
+    if _uses_w(data):
+        out["Bc"] = max(out["Bc"], _norm(K1 @ E))
+    return out
+
+
+def controller_thresholds(data: ResultData) -> dict[str, float]:
+    """Absolute error bounds ``2 c N u kappa || sum |factors| ||`` of each controller matrix."""
+    size = data.n_aug + data.p
+    unit = 2 * SAFETY * size * UNIT_ROUNDOFF * _solve_condition(data)
+    return {k: unit * v for k, v in _factor_scales(data).items()}
 
 
 def _controller_check(data: ResultData, mine: dict, stored: dict) -> Check:
-    rels = {k: _rel(stored[k], mine[k], max(float(np.linalg.norm(mine[k])), 1e-300)) for k in mine}
+    """Differences relative to the factor scale of each matrix (not to ``||Y||``, which can vanish
+    by cancellation); threshold ``2 c N u kappa``."""
+    scales = _factor_scales(data)
+    threshold = 2 * SAFETY * (data.n_aug + data.p) * UNIT_ROUNDOFF * _solve_condition(data)
+    rels = {k: _rel(stored[k], mine[k], max(scales[k], float(np.linalg.norm(mine[k])), 1e-300))
+            for k in mine}
     return _gap_check("equivalence.controller", "stored controller equals the change of variables of K",
-                      max(rels.values(), default=0.0), THRESHOLD, {"per_matrix": rels})
+                      max(rels.values(), default=0.0), threshold,
+                      {"per_matrix": rels, "solve_condition": _solve_condition(data)})
 
 
-def _similarity_check(i: int, T: np.ndarray, d: tuple, r: tuple) -> Check:
+def _similarity_threshold(data: ResultData, v: Vertex, T: np.ndarray, d: tuple, r: tuple,
+                          stored: dict) -> float:
+    """``c N u (g_d + g_r) + tau_c a`` (module docstring)."""
+    a = augment(data.feedback, v)
+    nA_d, nA_r = _norm(d[0]), _norm(r[0])
+    size = d[0].shape[0]
+    g_d = (_norm(a.A) + _norm(a.B) * _norm(data.K)) / max(nA_d, 1e-300)
+    bu = _norm(v.B)
+    ctrl = sum(_norm(stored[k]) for k in ("Ac", "Bc", "Cc", "Dc"))
+    g_r = (_norm(v.A) + bu * ctrl + ctrl) / max(nA_r, 1e-300)
+    dev = controller_thresholds(data)
+    amp = (bu * (dev["Dc"] + dev["Cc"]) + dev["Bc"] + dev["Ac"]) / max(nA_d + nA_r, 1e-300)
+    return SAFETY * size * UNIT_ROUNDOFF * (g_d + g_r) + amp
+
+
+def _similarity_check(i: int, T: np.ndarray, d: tuple, r: tuple, threshold: float) -> Check:
     nT = float(np.linalg.norm(T))
     gaps = {"A": _rel(T @ d[0], r[0] @ T, nT * (np.linalg.norm(d[0]) + np.linalg.norm(r[0])) + 1e-300),
             "H": _rel(T @ d[1], r[1], nT * np.linalg.norm(d[1]) + np.linalg.norm(r[1]) + 1e-300),
             "C": _rel(d[2], r[2] @ T, np.linalg.norm(d[2]) + nT * np.linalg.norm(r[2]) + 1e-300),
             "G": _rel(d[3], r[3], np.linalg.norm(d[3]) + 1e-300)}
     return _gap_check(f"equivalence.similarity.v{i}", f"vertex {i}: T A_d = A_r T, T H_d = H_r, "
-                      "C_d = C_r T, G_d = G_r", max(gaps.values()), THRESHOLD, {"per_matrix": gaps})
+                      "C_d = C_r T, G_d = G_r", max(gaps.values()), threshold, {"per_matrix": gaps})
 
 
 def _frequencies(A: np.ndarray, count: int = 20) -> np.ndarray:
@@ -171,10 +302,30 @@ def _frequencies(A: np.ndarray, count: int = 20) -> np.ndarray:
     return np.logspace(np.log10(lo) - 1.5, np.log10(hi) + 1.5, count) * (1 + 1e-3 * np.pi)
 
 
-def _response(sys: tuple, s: complex) -> tuple[np.ndarray, float]:
+def balanced_system(sys: tuple) -> tuple[tuple, np.ndarray]:
+    """``(D^-1 A D, D^-1 H, C D, G)`` with ``D = diag(s)`` powers of two from LAPACK balancing of
+    ``A``: an exact state similarity (transfer function and trajectories up to ``D`` unchanged), so
+    the comparisons below do not depend on the units of the states."""
+    A, H, C, G = sys
+    if A.size == 0:
+        return sys, np.ones(0)
+    _, (scale, _) = matrix_balance(A, permute=False, separate=True)
+    s = np.exp2(np.round(np.log2(scale)))
+    return (A * s[None, :] / s[:, None], H / s[:, None], C * s[None, :], G), s
+
+
+def _response(sys: tuple, s: complex) -> tuple[np.ndarray, float, float]:
+    """``G(s)``, ``cond(sI - A)`` and the first-order sensitivity of ``G(s)`` to a relative perturbation
+    of ``sI - A`` (or ``A``): ``nu = (||R|| + ||A||) ||C R^-1|| ||R^-1 H|| / ||G(s)||``, ``R = sI - A``."""
     A, H, C, G = sys
     R = s * np.eye(A.shape[0]) - A
-    return C @ np.linalg.solve(R, H) + G, float(np.linalg.cond(R))
+    X = np.linalg.solve(R, H)
+    Y = np.linalg.solve(R.T, C.T).T                    # C R^-1
+    resp = C @ X + G
+    sv = np.linalg.svd(R, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    nu = (float(sv[0]) + _norm(A)) * _norm(Y) * _norm(X) / max(_norm(resp), 1e-300)
+    return resp, cond, max(nu, 1.0)
 
 
 def _channels(data: ResultData, sys: tuple) -> list[tuple]:
@@ -190,31 +341,45 @@ def _channels(data: ResultData, sys: tuple) -> list[tuple]:
     return out
 
 
-def _tf_check(data: ResultData, i: int, d: tuple, r: tuple) -> Check:
-    worst, cond_worst = 0.0, 1.0
+def _tf_check(data: ResultData, i: int, d: tuple, r: tuple, T: np.ndarray, sim_residual: float) -> Check:
+    """Per frequency ``tau_tf = 2 (c N u + kappa(T) rho) nu`` on balanced realizations."""
+    (_, sd), (_, sr) = balanced_system(d), balanced_system(r)
+    kappa_t = float(np.linalg.cond(T * sd[None, :] / sr[:, None]))
+    size = d[0].shape[0] + r[0].shape[0]
+    points = []   # (relative difference, threshold, condition) per channel and frequency
     for cd, cr in zip(_channels(data, d), _channels(data, r), strict=True):
+        cd, cr = balanced_system(cd)[0], balanced_system(cr)[0]
         for w in _frequencies(d[0]):
-            Gd, cond = _response(cd, 1j * w)
-            Gr, _ = _response(cr, 1j * w)
+            Gd, cond_d, nu_d = _response(cd, 1j * w)
+            Gr, cond_r, nu_r = _response(cr, 1j * w)
             rel = _rel(Gr, Gd, float(np.linalg.norm(Gd)) + 1e-300)
-            if rel > worst:
-                worst, cond_worst = rel, cond
-    threshold = 1e-8 + 1e3 * EPS * cond_worst
+            thr = 2 * (SAFETY * size * UNIT_ROUNDOFF + kappa_t * sim_residual) * max(nu_d, nu_r)
+            points.append((rel, thr, max(cond_d, cond_r)))
+    violations = [p for p in points if not p[0] <= p[1]]
+    if violations:
+        worst, threshold, cond_worst = max(violations, key=lambda p: p[0] / max(p[1], 1e-300))
+    else:
+        worst, threshold = max(p[0] for p in points), max(p[1] for p in points)
+        cond_worst = max(p[2] for p in points)
     return _gap_check(f"equivalence.tf.v{i}", f"vertex {i}: transfer functions agree at 20 frequencies",
-                      worst, threshold, {"condition_of_sI_minus_A": cond_worst})
+                      worst, threshold, {"condition_of_sI_minus_A": cond_worst, "kappa_T": kappa_t})
 
 
-def _simulate(sys: tuple, x0: np.ndarray, dt: float, steps: int) -> np.ndarray:
-    """Exact zero-order-hold discretization (expm) with a piecewise-constant disturbance."""
+def _disturbance(steps: int, p: int) -> np.ndarray:
+    return np.array([np.sin(0.37 * j + np.arange(p)) * 0.1 for j in range(steps)]).reshape(steps, p)
+
+
+def _simulate(sys: tuple, x0: np.ndarray, dt: float, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization (expm) with a piecewise-constant disturbance; returns the
+    trajectory and ``[Phi, Gamma]``."""
     A, H = sys[0], sys[1]
     k, p = A.shape[0], H.shape[1]
     Phi = expm(np.block([[A, H], [np.zeros((p, k + p))]]) * dt)
     x, out = x0.copy(), [x0.copy()]
-    for j in range(steps):
-        w = np.sin(0.37 * j + np.arange(p)) * 0.1
+    for w in _disturbance(steps, p):
         x = Phi[:k, :k] @ x + Phi[:k, k:] @ w
         out.append(x)
-    return np.array(out)
+    return np.array(out), Phi[:k]
 
 
 def _time_step(A: np.ndarray) -> float:
@@ -222,27 +387,64 @@ def _time_step(A: np.ndarray) -> float:
     return 0.05 / max(rho, 1e-3)
 
 
-def _trajectory_check(data: ResultData, T: np.ndarray, d: tuple, r: tuple) -> Check:
+def _propagated(Phi: np.ndarray, errors: np.ndarray) -> float:
+    """``max_k sum_{j < k} ||Phi^(k-1-j)|| errors_j``: a bound of the accumulated error."""
+    P, powers = np.eye(Phi.shape[0]), []
+    for _ in range(len(errors)):
+        powers.append(_norm(P))
+        P = Phi @ P
+    acc = np.convolve(np.array(powers), errors)[:len(errors)]
+    return float(np.max(acc, initial=0.0))
+
+
+def _peak_power(Phi: np.ndarray, steps: int) -> float:
+    """``max_{k <= steps} ||Phi^k||`` (transient growth of the loop over the horizon)."""
+    P, peak = np.eye(Phi.shape[0]), 1.0
+    for _ in range(steps):
+        P = Phi @ P
+        peak = max(peak, _norm(P))
+    return peak
+
+
+def _trajectory_check(data: ResultData, T: np.ndarray, d: tuple, r: tuple, sim_threshold: float) -> Check:
+    """Both loops simulated on their balanced realizations; threshold ``tau_traj`` (module docstring)."""
+    (db, sd), (rb, sr) = balanced_system(d), balanced_system(r)
+    Tb = T * sd[None, :] / sr[:, None]
     rng = np.random.default_rng(7)
-    x0 = rng.standard_normal(d[0].shape[0])
-    dt, steps = _time_step(d[0]), 400
-    xd = _simulate(d, x0, dt, steps)
-    xr = _simulate(r, T @ x0, dt, steps)
-    n = data.n
-    plant_rel = float(np.max(np.abs(xr[:, :n] - xd[:, :n]))) / float(np.max(np.abs(xd[:, :n])))
-    state_rel = float(np.max(np.abs(xr - xd @ T.T))) / float(np.max(np.abs(xd @ T.T)))
-    rel = max(plant_rel, state_rel)
+    x0 = rng.standard_normal(db[0].shape[0])
+    dt, steps = _time_step(db[0]), 400
+    xd, _ = _simulate(db, x0, dt, steps)
+    xr, step = _simulate(rb, Tb @ x0, dt, steps)
+    yd = xd @ Tb.T
+    n, size = data.n, rb[0].shape[0]
+    scale = float(np.max(np.abs(yd)))
+    rel = float(np.max(np.abs(xr - yd))) / scale if scale > 0 else 0.0
+    plant_rel = float(np.max(np.abs(xr[:, :n] - yd[:, :n]))) / max(float(np.max(np.abs(yd[:, :n]))), 1e-300)
+    Phi = step[:, :size]
+    kappa_t = float(np.linalg.cond(Tb))
+    # measured residuals, never more than the similarity claim allows (the check assumes the claim)
+    delta = min(_norm(Tb @ db[0] - rb[0] @ Tb), sim_threshold * _norm(Tb) * (_norm(db[0]) + _norm(rb[0])))
+    delta *= _norm(np.linalg.inv(Tb))
+    r_h = min(_norm(Tb @ db[1] - rb[1]), sim_threshold * (_norm(Tb) * _norm(db[1]) + _norm(rb[1])))
+    w_norm = np.linalg.norm(_disturbance(steps + 1, db[1].shape[1]), axis=1)
+    y_norm = np.linalg.norm(yd, axis=1)
+    peak = max(float(np.max(y_norm)), 1e-300)
+    rounding = SAFETY * UNIT_ROUNDOFF * (size + _norm(rb[0]) * dt) * kappa_t
+    systematic = _propagated(Phi, dt * (delta * y_norm + r_h * w_norm)) / peak
+    bound = rounding * _peak_power(Phi, steps) * np.sqrt(steps) + systematic
     return _gap_check("equivalence.trajectory.v1", "vertex 1: simulated trajectories (same initial "
-                      "state, same disturbance) agree", rel, 1e-7,
-                      {"dt": dt, "steps": steps, "plant_state_difference": plant_rel})
+                      "state, same disturbance) agree", max(rel, plant_rel), bound,
+                      {"dt": dt, "steps": steps, "plant_state_difference": plant_rel, "kappa_T": kappa_t})
 
 
 def _initialization_check(data: ResultData, d: tuple, r: tuple, nc: int) -> Check:
     """Wrong controller initialization: the difference ``e(t) = exp(A_r t) e0`` decays at the loop rate."""
     A_design = closed_loop(data.feedback, data.vertices[0], data.K).A
-    w, V = np.linalg.eig(A_design)
+    A_bal = balanced_system((A_design, np.zeros((A_design.shape[0], 0)), np.zeros((0, A_design.shape[0])),
+                             np.zeros((0, 0))))[0][0]     # exact similarity: same eigenvalues
+    w, V = np.linalg.eig(A_bal)
     abscissa = float(np.max(w.real))
-    tol = float(np.linalg.cond(V)) * 4 * A_design.shape[0] * EPS * float(np.linalg.norm(A_design))
+    tol = float(np.linalg.cond(V)) * 4 * A_bal.shape[0] * EPS * float(np.linalg.norm(A_bal))
     e0 = np.zeros(r[0].shape[0])
     e0[data.n:data.n + nc] = np.random.default_rng(3).standard_normal(nc)
     horizon = 10.0 / max(abs(abscissa), 1e-3)
@@ -277,10 +479,14 @@ def check_equivalence(data: ResultData) -> list[Check]:
         return _failure(stored)
     checks = [_controller_check(data, mine, stored)]
     loops = [(design_loop(data, v), realized_loop(data, v, stored)) for v in data.vertices]
-    for i, (d, r) in enumerate(loops, start=1):
-        checks.append(_similarity_check(i, T, d, r))
-        checks.append(_tf_check(data, i, d, r))
-    checks.append(_trajectory_check(data, T, *loops[0]))
+    for i, (v, (d, r)) in enumerate(zip(data.vertices, loops, strict=True), start=1):
+        sim = _similarity_check(i, T, d, r, _similarity_threshold(data, v, T, d, r, stored))
+        checks.append(sim)
+        # the comparisons below assume the claim (similar up to rounding): the residual they allow for
+        # is the measured one, never more than the similarity threshold
+        rho = min(float(sim.evidence["relative_difference"]), float(sim.evidence["threshold"]))
+        checks.append(_tf_check(data, i, d, r, T, rho))
+    checks.append(_trajectory_check(data, T, *loops[0], float(checks[1].evidence["threshold"])))
     if mine["Ac"].shape[0]:
         checks.append(_initialization_check(data, *loops[0], mine["Ac"].shape[0]))
     return checks

@@ -123,3 +123,86 @@ def test_corruption_detected_for_arbitrary_gains(plant, seed):
 def test_gain_blocks_corruption_fails(design):
     bad = modified(design, ["gain", "K1", 0, 0], design["gain"]["K1"][0][0] + 1.0)
     assert check_gain_blocks(parse_result(bad))[0].status is Status.FAIL
+
+
+# ---------------------------------------------------------------- conditioning-derived thresholds
+
+def _soft_two_mass(k_wall, k_coupling=1.0, c=0.2):
+    """Two masses, the first tied to the wall by a soft spring: ``det(A) = k_wall k_coupling``."""
+    K = np.array([[k_wall + k_coupling, -k_coupling], [-k_coupling, k_coupling]])
+    C = c * np.array([[2.0, -1.0], [-1.0, 1.0]])
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-K, -C]])
+    return {"A": A, "B": np.array([[0.0], [0.0], [1.0], [0.0]]), "H": np.array([[0.0], [0.0], [0.0], [1.0]]),
+            "C": np.array([[0.0, 1.0, 0.0, 0.0]]), "D": np.zeros((1, 1)), "G": np.zeros((1, 1)),
+            "S": np.eye(2), "E": np.zeros((2, 1))}
+
+
+def _placed(v, poles):
+    from scipy.signal import place_poles
+
+    A, B = augment("velocity", v)[:2]
+    return place_poles(A, B, poles).gain_matrix
+
+
+@pytest.mark.parametrize(("k_wall", "poles"), [(1e-6, [-0.1, -0.2, -0.3, -0.4, -0.5]),
+                                              (1e-6, [-0.01, -0.02, -0.03, -0.04, -0.05]),
+                                              (1e-9, [-0.01, -0.02, -0.03, -0.04, -0.05])])
+def test_soft_spring_audit_trajectory_agrees_within_its_derived_threshold(k_wall, poles):
+    """Issue 10.4: det(A) = 1e-6, similarity residual 0, trajectories 4e-7 apart failed a fixed 1e-7."""
+    v = _soft_two_mass(k_wall)
+    assert abs(np.linalg.det(v["A"])) == pytest.approx(k_wall, rel=1e-3)
+    checks = _by_id(check_equivalence(parse_result(make_result([v], "velocity", alpha=0.005,
+                                                               K=_placed(v, poles)))))
+    traj = checks["equivalence.trajectory.v1"]
+    assert traj.status is Status.PASS, traj.evidence
+    assert traj.evidence["relative_difference"] > 1e-8             # above the old fixed 1e-7 / 10
+    assert 1e-7 < traj.evidence["threshold"] <= 1e-3
+    for check in checks.values():
+        assert check.status is not Status.FAIL, check
+        if check.status is Status.PASS and "threshold" in check.evidence:
+            assert check.evidence["threshold"] <= 1e-3, check
+
+
+def test_transfer_function_bound_above_1e_3_is_inconclusive_not_pass():
+    """Issue 10.9: the tf threshold grew to 31 and the check passed; now it is capped."""
+    v = _soft_two_mass(1e-6)
+    doc = make_result([v], "velocity", alpha=0.05, K=_placed(v, [-0.1, -0.2, -0.3, -0.4, -0.5]))
+    tf = _by_id(check_equivalence(parse_result(doc)))["equivalence.tf.v1"]
+    assert tf.evidence["threshold"] > 1e-3
+    assert tf.status is Status.INCONCLUSIVE
+    assert "too ill-conditioned" in tf.evidence["reason"]
+
+
+def test_soft_spring_corrupted_controller_still_fails():
+    v = _soft_two_mass(1e-6)
+    doc = make_result([v], "velocity", alpha=0.005, K=_placed(v, [-0.01, -0.02, -0.03, -0.04, -0.05]))
+    bad = modified(doc, ["controller", "Bc", 0, 0], doc["controller"]["Bc"][0][0] * (1 + 1e-4))
+    checks = _by_id(check_equivalence(parse_result(bad)))
+    assert checks["equivalence.controller"].status is Status.FAIL
+    assert checks["equivalence.similarity.v1"].status is Status.FAIL
+    assert checks["equivalence.trajectory.v1"].status is Status.FAIL
+
+
+def _quanser_in_units(t, ms):
+    """Quanser suspension (Eqs. (61)-(62), Table 1) with the states in other units: ``x_new = T x``;
+    the kinematics ``d' = S v + E w`` become ``S_new = T_d S T_v^-1``, ``E_new = T_d E``."""
+    ks, kus, bs, bus, mus = 900.0, 2500.0, 7.5, 5.0, 1.0
+    A = np.array([[0, 0, 1, -1], [0, 0, 0, 1], [-ks / ms, 0, -bs / ms, bs / ms],
+                  [ks / mus, -kus / mus, bs / mus, -(bs + bus) / mus]])
+    t = np.asarray(t, dtype=float)
+    T, Ti = np.diag(t), np.diag(1 / t)
+    S, E = np.array([[1.0, -1.0], [0.0, 1.0]]), np.array([[0.0], [-1.0]])
+    return {"A": T @ A @ Ti, "B": T @ np.array([[0.0], [0.0], [1 / ms], [-1 / mus]]),
+            "H": T @ np.array([[0.0], [-1.0], [0.0], [bus / mus]]), "C": np.eye(2, 4) @ Ti,
+            "D": np.zeros((2, 1)), "G": np.zeros((2, 1)), "S": np.diag(t[:2]) @ S @ np.diag(1 / t[2:]),
+            "E": np.diag(t[:2]) @ E}
+
+
+@pytest.mark.parametrize("t", [[1.0] * 4, [1e6] * 4, [1e-6] * 4, [1e-6, 1.0, 1e3, 1.0], [3e-6, 7e5, 1.7, 1e-3]])
+def test_quanser_paper_gain_equivalence_in_any_units(t):
+    K = np.array([[-44522.0, 56958.0, 1018.0, 560.0, 72.0]]) @ np.diag(1 / np.array(list(t) + [1.0]))
+    doc = make_result([_quanser_in_units(t, ms) for ms in (1.455, 2.45)], "position", alpha=8.0,
+                      radius=48.0, K=K)
+    checks = check_equivalence(parse_result(doc))
+    assert all(c.status is Status.PASS for c in checks), [(c.id, c.status, c.evidence) for c in checks
+                                                           if not c.passed]
