@@ -14,9 +14,11 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# The verdict's exit code is make's: 0 only when the demo design is certified.
 demo: $(STAMP)
 	$(BIN)/lmifb-verify examples/quanser_suspension_position.json --out lmifb-out/quanser_suspension_position; \
-	  echo "exit code $$? -- report: lmifb-out/quanser_suspension_position/report.html"
+	  code=$$?; echo "exit code $$code -- report: lmifb-out/quanser_suspension_position/report.html"; \
+	  exit $$code
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -5,7 +5,7 @@ Equation numbers refer to the paper cited in README.md. The flow of one run is d
 ``docs/architecture.md``. Modules: ``_commands`` (parsers, the entry points :func:`main` and
 :func:`verify_main`), ``_run`` (design -> simulate -> certify -> render -> write; the only module that
 imports the core, :mod:`proofs_check` and :mod:`reports`), ``_outputs`` (the one output writer),
-``_matfile`` (controller.mat), ``_outcomes`` (the one table outcome -> exit code, and the one map from
+``_matfile`` (controller.mat), ``_solvers`` (which SDP solvers are installed), ``_outcomes`` (the one table outcome -> exit code, and the one map from
 exceptions to outcomes).
 """
 

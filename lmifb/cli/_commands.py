@@ -17,8 +17,23 @@ from collections.abc import Callable
 from typing import Any
 
 from ._outcomes import Outcome, exit_code, exit_code_help
+from ._solvers import installed_solvers, unavailable
 
-SOLVERS = ["CLARABEL", "SCS", "CVXOPT", "MOSEK"]
+
+def _solver_name(value: str) -> str:
+    """``--solver``: a known solver that is installed; otherwise a usage error (exit 2) that says how
+    to install it."""
+    name = value.upper()
+    problem = unavailable(name)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return name
+
+
+def _solver_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--solver", type=_solver_name, metavar="NAME",
+                   help=f"SDP solver: {', '.join(installed_solvers())} (the ones installed here; "
+                        "default: the design file's, else CLARABEL)")
 
 
 def _verify_arguments(p: argparse.ArgumentParser) -> None:
@@ -28,7 +43,7 @@ def _verify_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-pdf", action="store_true", help="do not write report.pdf")
     p.add_argument("--no-html", action="store_true", help="do not write report.html")
     p.add_argument("--no-simulate", action="store_true", help="skip the design file's simulations")
-    p.add_argument("--solver", choices=SOLVERS, help="SDP solver (default: design file, else CLARABEL)")
+    _solver_argument(p)
     p.add_argument("--timeout", type=float, metavar="S", help="stop after S seconds with exit code 3")
     p.add_argument("--quiet", action="store_true", help="print only the verdict line")
 
@@ -52,7 +67,7 @@ def main_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("design", help="synthesize (or audit) and write results.json, without certifying")
     d.add_argument("design")
     d.add_argument("--out")
-    d.add_argument("--solver", choices=SOLVERS)
+    _solver_argument(d)
     d.add_argument("--timeout", type=float, metavar="S")
     v = sub.add_parser("verify", help="re-verify an existing results.json with proofs_check only")
     v.add_argument("results")
@@ -69,7 +84,7 @@ def main_parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="run the design file's simulations and write simulations.json")
     sim.add_argument("design")
     sim.add_argument("--out")
-    sim.add_argument("--solver", choices=SOLVERS)
+    _solver_argument(sim)
     return p
 
 
@@ -98,12 +113,27 @@ def _guarded(handler: Callable[[Any], int], args: argparse.Namespace) -> int:
 
     signal.signal(signal.SIGTERM, _term)
     try:
-        return int(handler(args))
+        code = int(handler(args))
+        sys.stdout.flush()          # a closed pipe shows here, not in the interpreter's last flush
+        return code
+    except BrokenPipeError:
+        return _pipe_closed()
     except KeyboardInterrupt:
         print("interrupted: no partial output was left behind", file=sys.stderr)
         return exit_code(Outcome.INTERRUPTED)
     except Exception as exc:  # noqa: BLE001 - a bug must still end with a verdict, not a traceback
         return _internal_error(args, exc)
+
+
+def _pipe_closed() -> int:
+    """The reader of stdout went away (``lmifb schema | head``): stop quietly, as Unix tools do."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())   # what is still buffered must not fail again at exit
+        os.close(devnull)
+    except (OSError, ValueError):               # stdout is not a file (tests capture it): nothing to do
+        pass
+    return exit_code(Outcome.PIPE_CLOSED)
 
 
 def _internal_error(args: argparse.Namespace, exc: Exception) -> int:

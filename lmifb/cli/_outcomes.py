@@ -22,6 +22,7 @@ class Outcome(enum.Enum):
     INCONCLUSIVE = "inconclusive"
     WRITE_FAILED = "write-failed"
     INTERRUPTED = "interrupted"
+    PIPE_CLOSED = "pipe-closed"
 
 
 class DeadlineExceeded(BaseException):
@@ -37,6 +38,7 @@ EXIT_CODE: dict[Outcome, tuple[int, str]] = {
     Outcome.INCONCLUSIVE: (3, "inconclusive (solver inaccurate/failed, time-out, unresolvable margin)"),
     Outcome.WRITE_FAILED: (4, "outputs could not be written (the verdict is still printed)"),
     Outcome.INTERRUPTED: (130, "interrupted (Ctrl-C or SIGTERM; no partial output is left behind)"),
+    Outcome.PIPE_CLOSED: (141, "the reader of stdout went away (e.g. `| head`); stopped quietly"),
 }
 
 

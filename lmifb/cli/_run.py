@@ -24,6 +24,7 @@ from lmifb.pipeline import design as design_or_audit
 from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, outcome_of
 from ._outputs import write_file_atomically, write_output_folder
+from ._solvers import unavailable
 
 _DESIGN_FAILURES = (LmifbError, DeadlineExceeded)
 
@@ -79,8 +80,15 @@ def _design_failed(args: Any, exc: BaseException, source: str) -> int:
 
 
 def load_and_design(path: str, solver: str | None, timeout: float | None) -> tuple[Any, Any]:
-    """``(spec, design)``; raises the lmifb errors (or DeadlineExceeded)."""
+    """``(spec, design)``; raises the lmifb errors (or DeadlineExceeded).
+
+    ``solver`` (``--solver``) was checked by the parser; the design file's ``solver.name`` is checked
+    here, before any work: a solver that is not installed is bad input, not an inconclusive solve.
+    """
     spec = load_design(path)
+    problem = None if solver or spec.gain is not None else unavailable(spec.solver.name)
+    if problem:
+        raise DesignFileError([("$.solver.name", problem)], path)
     with _deadline(timeout):
         return spec, design_or_audit(spec, solver=solver, timeout_s=timeout)
 
