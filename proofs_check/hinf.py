@@ -5,14 +5,19 @@ Robust Control Designs for Mechanical Systems Using Only Positions or Velocities
 Theorem 1 claims that the closed loop of Eq. (6) satisfies :math:`\\|T_{wz}\\|_\\infty < \\gamma =
 \\sqrt{\\mu}` at every vertex.  This module computes that norm independently of the LMI:
 
-* :func:`hinf_norm` -- Hamiltonian level-set method (Boyd--Balakrishnan 1990, Bruinsma--Steinbuch
-  1990): at a level :math:`\\gamma`, :math:`\\gamma` is a singular value of :math:`G(j\\omega)` iff
-  :math:`j\\omega` is an eigenvalue of the Hamiltonian :math:`\\mathcal{H}(\\gamma)`.
+* :func:`stability` -- ``stable`` / ``unstable`` / ``undecided`` from an a-posteriori enclosure of the
+  spectrum (Bauer--Fike in Gershgorin form on the computed eigenvectors), with a Lyapunov certificate
+  as the second opinion.
+* :func:`hinf_norm` -- a lower bound from the peaks of :math:`\\bar\\sigma(G(j\\omega))` (Newton from
+  every modal frequency), certified by the Hamiltonian level-set test (Boyd--Balakrishnan 1990,
+  Bruinsma--Steinbuch 1990): :math:`\\gamma` is a singular value of :math:`G(j\\omega)` iff
+  :math:`j\\omega` is an eigenvalue of :math:`\\mathcal{H}(\\gamma)`.
 * :func:`hinf_norm_grid` -- frequency grid plus golden-section refinement; a guaranteed lower bound.
 * :func:`check_hinf` -- one :class:`~proofs_check._check.Check` per vertex.
 
-Transfer functions :math:`G(s) = D + C (sI - A)^{-1} B` are evaluated for many frequencies at once
-after a Hessenberg reduction of ``A`` (:func:`frequency_response`).
+Every matrix is first balanced by an exact power-of-two diagonal similarity (``A -> T^{-1} A T``,
+``B -> T^{-1} B``, ``C -> C T``), which leaves :math:`G` unchanged bit for bit and keeps lightly damped,
+stiff loops (entries :math:`\\omega^2` next to 1) from losing digits.
 """
 
 from __future__ import annotations
@@ -25,20 +30,29 @@ import scipy.linalg
 
 from ._check import Check
 
+_zgetrf, _zgetrs = scipy.linalg.lapack.zgetrf, scipy.linalg.lapack.zgetrs
+
 EPS = float(np.finfo(float).eps)
-_IMAG_AXIS_RTOL = 1e-6   # loose on purpose: a false candidate only costs one more evaluation
-_MAX_ITERATIONS = 60
+_EPS_LD = float(np.finfo(np.longdouble).eps)   # 2^-63 on x86 (80-bit), EPS where longdouble is double
+_IMAG_AXIS_RTOL = 1e-6   # loose on purpose: a false candidate only costs one more Newton start
+_MAX_ITERATIONS = 30
+_NEWTON_STEPS = 12
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _GRID_SLACK = 100.0      # hinf-grid compares against the level (1 + 100 rtol) * value
+_MODAL_KAPPA_MAX = 1e8   # above this eigenvector condition the modal form is not used for Newton
 
 
 @dataclass(frozen=True)
 class HinfNorm:
-    """H-infinity norm of a stable LTI system.
+    """H-infinity norm of an LTI system.
 
-    ``value`` is always :math:`\\sigma_{\\max}(G(j\\omega))` at an actual frequency (or
-    :math:`\\sigma_{\\max}(D)` for the peak at infinity), hence a LOWER bound of the true norm.
-    For :func:`hinf_norm` the true norm lies in ``[value, (1 + rtol) value]``.
+    ``value`` is a guaranteed LOWER bound of the true norm: :math:`\\bar\\sigma(G(j\\omega))` at the
+    frequency ``frequency``, less its floating-point evaluation error bound. For :func:`hinf_norm`
+    with ``stability == "stable"`` the true norm lies in ``[value, (1 + rtol) value]``, where ``rtol``
+    is the requested tolerance unless floating point cannot resolve it (then the larger, achieved
+    one). ``stability`` is ``"stable"``, ``"unstable"`` (proved; ``value = inf``) or ``"undecided"``
+    (``value`` is still a lower bound of the norm, ``rtol = inf``); ``stable`` is ``stability ==
+    "stable"``.
     """
 
     value: float
@@ -47,6 +61,10 @@ class HinfNorm:
     rtol: float
     iterations: int
     method: str
+    stability: str = "stable"
+
+
+# -- the system, balanced, and its eigen-decomposition ----------------------------------------------
 
 
 def _as_system(A, B, C, D):
@@ -58,16 +76,125 @@ def _as_system(A, B, C, D):
             C.reshape(ny, n) if n else np.zeros((ny, 0)), D.reshape(ny, p))
 
 
-def is_hurwitz(A: np.ndarray) -> bool:
-    """``True`` if every eigenvalue has :math:`\\mathrm{Re}\\,\\lambda < -10 n\\,\\epsilon \\|A\\|`.
-
-    Eigenvalues closer to the axis than the floating-point error of their computation are treated as
-    not stable (the norm is then reported infinite, a failing check, never a false pass).
-    """
+def _balance(A, B, C):
+    """Exact power-of-two diagonal similarity that balances ``A`` (LAPACK ``gebal``, no permutation)."""
     if A.shape[0] == 0:
-        return True
-    margin = 10 * A.shape[0] * EPS * max(np.linalg.norm(A, 2), 1e-300)
-    return bool(np.max(np.linalg.eigvals(A).real) < -margin)
+        return A, B, C
+    _, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    return A * s[None, :] / s[:, None], B / s[:, None], C * s[None, :]
+
+
+class _Modal:
+    """Eigen-decomposition :math:`A = V \\Lambda V^{-1}` with a rigorous enclosure of the spectrum."""
+
+    def __init__(self, A: np.ndarray):
+        n = A.shape[0]
+        self.lam, self.V = np.linalg.eig(A)
+        try:
+            self.W = np.linalg.inv(self.V)
+        except np.linalg.LinAlgError:
+            self.W = None
+        self.radii = self._radii(A)
+        self.kappa = (np.inf if self.W is None else
+                      float(np.linalg.norm(self.V, 1) * np.linalg.norm(self.W, 1)))
+        del n
+
+    def _radii(self, A: np.ndarray) -> np.ndarray:
+        r"""Radii :math:`r_i` such that every eigenvalue of ``A`` lies in :math:`\bigcup_i
+        \{|z - \hat\lambda_i| \le r_i\}` (Bauer--Fike in Gershgorin form).
+
+        With the residual :math:`R = A V - V \hat\Lambda`, :math:`V^{-1} A V = \hat\Lambda + V^{-1} R`;
+        Gershgorin's theorem on that matrix gives row sums of :math:`|V^{-1} R|` as radii. The computed
+        :math:`X \approx V^{-1}` enters through :math:`V^{-1} = (I - E)^{-1} X`, :math:`E = I - XV`,
+        :math:`\|E\|_\infty = \alpha < 1`, and the rounding of :math:`R` and :math:`XV` through the
+        standard bound :math:`|fl(M N) - M N| \le \gamma_k |M| |N|`.
+        """
+        n = A.shape[0]
+        if self.W is None or not np.all(np.isfinite(self.W)):
+            return np.full(n, np.inf)
+        g = 4.0 * (n + 2) * EPS
+        absV, absW = np.abs(self.V), np.abs(self.W)
+        R = A @ self.V - self.V * self.lam
+        Rb = np.abs(R) + g * (np.abs(A) @ absV + absV * np.abs(self.lam))
+        E = np.eye(n) - self.W @ self.V
+        alpha = float(np.abs(E).sum(axis=1).max() + g * (absW @ absV).sum(axis=1).max())
+        if not alpha < 0.5:
+            return np.full(n, np.inf)
+        rows = (absW @ Rb).sum(axis=1) * (1.0 + g)
+        return rows + alpha / (1.0 - alpha) * rows.max()
+
+    def stability(self) -> str:
+        re, r = self.lam.real, self.radii
+        if np.all(re + r < 0):
+            return "stable"
+        if _proved_unstable(self.lam, r):
+            return "unstable"
+        return "undecided"
+
+
+def _proved_unstable(lam: np.ndarray, r: np.ndarray) -> bool:
+    """Some connected union of enclosure disks lies in the open right half-plane (it holds as many
+    eigenvalues as disks, Gershgorin's second theorem)."""
+    if not np.all(np.isfinite(r)):
+        return False
+    right = np.flatnonzero(lam.real - r > 0)
+    if right.size == 0:
+        return False
+    overlap = np.abs(lam[:, None] - lam[None, :]) <= r[:, None] + r[None, :]
+    from scipy.sparse.csgraph import connected_components
+
+    _, label = connected_components(overlap, directed=False)
+    return any(np.all(lam.real[label == label[i]] - r[label == label[i]] > 0) for i in right)
+
+
+def _lyapunov_stable(A: np.ndarray) -> bool:
+    r"""Lyapunov certificate: :math:`P \succ 0` and :math:`A^T P + P A \prec 0` for a computed ``P``,
+    each decided with the a-priori error bounds of the products and of ``eigvalsh`` (Weyl)."""
+    n = A.shape[0]
+    try:
+        P = scipy.linalg.solve_continuous_lyapunov(A.T, -np.eye(n))
+    except (np.linalg.LinAlgError, ValueError):
+        return False
+    if not np.all(np.isfinite(P)):
+        return False
+    P = 0.5 * (P + P.T)
+    Q = A.T @ P
+    Q = -(Q + Q.T)
+    g = 4.0 * (n + 2) * EPS
+    err_q = g * (2 * np.linalg.norm(np.abs(A.T) @ np.abs(P), 2)) + g * np.linalg.norm(Q, 2)
+    err_p = g * np.linalg.norm(P, 2)
+    return bool(np.linalg.eigvalsh(P)[0] > err_p and np.linalg.eigvalsh(Q)[0] > err_q)
+
+
+def stability(A) -> str:
+    """``"stable"`` (every eigenvalue proved in Re < 0), ``"unstable"`` (one proved in Re > 0) or
+    ``"undecided"`` (floating point cannot tell: an eigenvalue within its error bound of the axis).
+
+    The proof is the enclosure of :class:`_Modal` (Bauer--Fike in Gershgorin form on the balanced
+    matrix); when it cannot prove stability, a Lyapunov certificate (:func:`_lyapunov_stable`) is
+    tried. Both are rigorous up to the first-order rounding of the bounds themselves.
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    if A.size == 0:
+        return "stable"
+    As = _balance(A, np.zeros((A.shape[0], 0)), np.zeros((0, A.shape[0])))[0]
+    return _stability_of(As, _Modal(As))
+
+
+def _stability_of(As: np.ndarray, modal: _Modal) -> str:
+    verdict = modal.stability()
+    if verdict == "undecided" and np.all(np.isfinite(As)) and _lyapunov_stable(As):
+        return "stable"
+    return verdict
+
+
+def is_hurwitz(A: np.ndarray) -> bool:
+    """``True`` only if stability is proved (:func:`stability` is ``"stable"``); kept for callers
+    that need a yes/no answer (an undecided matrix is treated as not stable)."""
+    return stability(A) == "stable"
+
+
+# -- frequency response ----------------------------------------------------------------------------
 
 
 def _hessenberg_solve(Hs: np.ndarray, omegas: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -102,6 +229,7 @@ def frequency_response(A, B, C, D, omegas) -> np.ndarray:
     omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
     if A.shape[0] == 0:
         return np.broadcast_to(D.astype(complex), (omegas.size,) + D.shape).copy()
+    A, B, C = _balance(A, B, C)
     Hs, Q = scipy.linalg.hessenberg(A, calc_q=True)
     X = _hessenberg_solve(Hs, omegas, Q.T @ B)
     return D[None] + np.einsum("ij,kjp->kip", C @ Q, X)
@@ -120,10 +248,146 @@ def sigma_max(A, B, C, D, omegas) -> np.ndarray:
     return out
 
 
-def _modal_frequencies(A: np.ndarray) -> np.ndarray:
-    lam = np.linalg.eigvals(A) if A.shape[0] else np.zeros(0)
-    w = np.concatenate([np.abs(lam.imag), np.abs(lam)])
-    return np.unique(w[w > 0])
+class _Evaluator:
+    """:math:`\\bar\\sigma(G(j\\omega))` of the balanced system: a fast modal form for the search and
+    a backward-stable direct solve, with its error bound, for every value that is returned."""
+
+    def __init__(self, A, B, C, D, modal: _Modal):
+        self.A, self.B, self.C, self.D = A, B, C, D
+        self.n = A.shape[0]
+        self.lam = modal.lam
+        self.modal_ok = modal.W is not None and modal.kappa < _MODAL_KAPPA_MAX
+        if self.modal_ok:    # residues c_i b_i^T of G(s) = D + sum_i c_i b_i^T / (s - lambda_i)
+            L, Rm = C @ modal.V, modal.W @ B
+            self.res = (L.T[:, :, None] * Rm[:, None, :]).reshape(self.n, -1)
+        self.normA = float(np.linalg.norm(A))
+        self.normB, self.normC = float(np.linalg.norm(B)), float(np.linalg.norm(C))
+        self.normD = float(np.linalg.norm(D))
+        self.sigma_d = float(np.linalg.norm(D, 2)) if D.size else 0.0
+        self.vector = min(B.shape[1], C.shape[0]) == 1
+        self.CH = np.asfortranarray(C.T.astype(complex))
+        self.Bc = np.asfortranarray(B.astype(complex))
+        self.B_ld, self.CH_ld = B.astype(np.clongdouble), self.CH.astype(np.clongdouble)
+        self.C_ld, self.D_ld = C.astype(np.longdouble), D.astype(np.longdouble)
+        self.absB, self.absC, self.absD = np.abs(B), np.abs(C), np.abs(D)
+        self.absCH = self.absC.T
+
+    # search: f = sigma_max^2 and its first two derivatives in omega
+    def _g(self, w):
+        k = w.size
+        if self.modal_ok:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = 1.0 / (1j * w[:, None] - self.lam[None, :])
+            r2 = r * r
+            shape = (k,) + self.D.shape
+            return (self.D[None] + (r @ self.res).reshape(shape), (-1j * (r2 @ self.res)).reshape(shape),
+                    (-2.0 * ((r2 * r) @ self.res)).reshape(shape))
+        M = 1j * w[:, None, None] * np.eye(self.n) - self.A[None]
+        Mi = np.linalg.inv(M)
+        X1 = Mi @ self.B
+        X2 = Mi @ X1
+        X3 = Mi @ X2
+        return self.D[None] + self.C @ X1, -1j * (self.C @ X2), -2.0 * (self.C @ X3)
+
+    def f_derivatives(self, w):
+        G, G1, G2 = self._g(w)
+        if self.vector:
+            g, g1, g2 = G.reshape(w.size, -1), G1.reshape(w.size, -1), G2.reshape(w.size, -1)
+            f = np.sum(np.abs(g) ** 2, axis=1)
+            f1 = 2.0 * np.sum((g.conj() * g1).real, axis=1)
+            f2 = 2.0 * np.sum(np.abs(g1) ** 2 + (g.conj() * g2).real, axis=1)
+            return f, f1, f2
+        if G.shape[1] < G.shape[2]:     # work with the smaller Gram matrix G G^H
+            G, G1, G2 = (np.conj(np.swapaxes(X, 1, 2)) for X in (G, G1, G2))
+        GH = np.conj(np.swapaxes(G, 1, 2))
+        M1 = np.conj(np.swapaxes(G1, 1, 2)) @ G
+        M1 = M1 + np.conj(np.swapaxes(M1, 1, 2))
+        M2 = np.conj(np.swapaxes(G2, 1, 2)) @ G
+        M2 = M2 + np.conj(np.swapaxes(M2, 1, 2)) + 2.0 * np.conj(np.swapaxes(G1, 1, 2)) @ G1
+        ev, U = np.linalg.eigh(GH @ G)
+        u = U[:, :, -1]
+        f = ev[:, -1]
+        f1 = np.einsum("ki,kij,kj->k", u.conj(), M1, u).real
+        f2 = np.einsum("ki,kij,kj->k", u.conj(), M2, u).real
+        gap = f[:, None] - ev[:, :-1]
+        cross = np.einsum("kil,kij,kj->kl", U[:, :, :-1].conj(), M1, u)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f2 = f2 + 2.0 * np.where(gap > 0, np.abs(cross) ** 2 / gap, 0.0).sum(axis=1)
+        return f, f1, f2
+
+    def accurate(self, w):
+        r"""(sigma_max, relative error bound) at frequencies ``w``: LU solve, one correction from an
+        extended-precision residual, and an a-posteriori error bound.
+
+        With :math:`M = j\omega I - A` (exact in floating point), the computed :math:`\hat X`,
+        :math:`\hat Z \approx M^{-H} C^H` and their residuals :math:`r = B - M \hat X`,
+        :math:`s = C^H - M^H \hat Z` (``longdouble``), the identity
+        :math:`G = D + C \hat X + \hat Z^H r + s^H M^{-1} r` holds exactly. The first three terms are
+        evaluated in ``longdouble`` with the standard bound :math:`\gamma_k |a|^T |b|` on each
+        product; the last one is second order, bounded by :math:`2 |s|^T |\widehat{M^{-1} r}|`.
+        """
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        s_out, rel = np.empty(w.size), np.empty(w.size)
+        for k, wk in enumerate(w):
+            if not math.isfinite(wk) or self.n == 0:
+                s_out[k], rel[k] = self.sigma_d, 10 * EPS
+                continue
+            s_out[k], rel[k] = self._accurate_one(wk)
+        return s_out, rel
+
+    def _accurate_one(self, wk: float) -> tuple[float, float]:
+        n, ld = self.n, np.clongdouble
+        g = 2.0 * (n + 2) * _EPS_LD
+        M = -self.A.astype(complex)
+        M.flat[:: n + 1] += 1j * wk
+        lu, piv, info = _zgetrf(M)
+        if info != 0:
+            return math.nan, math.inf
+        X = _zgetrs(lu, piv, self.Bc)[0]
+        Z = _zgetrs(lu, piv, self.CH, trans=2)[0]
+        with np.errstate(all="ignore"):
+            if not (np.isfinite(X).all() and np.isfinite(Z).all()):
+                return math.nan, math.inf
+            Ml, Xl, Zl = M.astype(ld), X.astype(ld), Z.astype(ld)
+            r = self.B_ld - Ml @ Xl
+            s = self.CH_ld - Ml.conj().T @ Zl
+            dX = _zgetrs(lu, piv, r.astype(complex))[0]
+            G = (self.D_ld + self.C_ld @ Xl + Zl.conj().T @ r).astype(complex)
+        aM, aX, aZ = np.abs(M), np.abs(X), np.abs(Z)
+        dG = (aZ.T @ (g * (self.absB + aM @ aX + np.abs(r).astype(float)))   # rounding of r, Z^H r
+              + g * (self.absC @ aX + self.absD)                              # D + C X
+              + 2.0 * ((np.abs(s).astype(float) + g * (self.absCH + aM.T @ aZ)).T @ np.abs(dX))
+              + 2 * EPS * np.abs(G))                                          # to double
+        sk = float(np.linalg.norm(G, 2)) if min(G.shape) > 1 else float(np.sqrt((np.abs(G) ** 2).sum()))
+        if not sk > 0:
+            return sk, math.inf
+        return sk, float(np.sqrt((dG * dG).sum())) / sk + 8 * EPS
+
+
+def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
+    r"""Local maxima of :math:`\bar\sigma^2` from the starts ``w0`` (safeguarded Newton, steps at most
+    ``scale``; a start stops when its step is negligible or its value drops); returns the best
+    frequency seen from each start and its (search) value."""
+    best_w, best_f = w0.copy(), np.full(w0.size, -np.inf)
+    active = np.arange(w0.size)
+    w = w0
+    for _ in range(_NEWTON_STEPS):
+        f, f1, f2 = ev.f_derivatives(w)
+        f = np.where(np.isfinite(f), f, -np.inf)
+        up = f > best_f[active]
+        best_w[active[up]], best_f[active[up]] = w[up], f[up]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(f2 < 0, -f1 / f2, np.sign(f1) * scale[active])
+        step = np.minimum(np.maximum(np.where(np.isfinite(step), step, 0.0), -scale[active]),
+                          scale[active])
+        keep = up & (np.abs(step) > 1e-10 * scale[active])
+        if not keep.any():
+            break
+        active, w = active[keep], np.maximum(w[keep] + step[keep], 0.0)
+    return best_w, best_f
+
+
+# -- the Hamiltonian level test --------------------------------------------------------------------
 
 
 def _hamiltonian(A, B, C, D, gamma):
@@ -133,9 +397,8 @@ def _hamiltonian(A, B, C, D, gamma):
     R = gamma**2 * np.eye(B.shape[1]) - D.T @ D
     RB = np.linalg.solve(R, B.T)          # R^{-1} B^T
     RDC = np.linalg.solve(R, D.T @ C)      # R^{-1} D^T C
-    top = np.hstack([A + B @ RDC, B @ RB])
-    bottom = np.hstack([-C.T @ (C + D @ RDC), -(A + B @ RDC).T])
-    return np.vstack([top, bottom])
+    Af = A + B @ RDC
+    return np.block([[Af, B @ RB], [-C.T @ (C + D @ RDC), -Af.T]])
 
 
 def _crossing_frequencies(Hm: np.ndarray) -> np.ndarray:
@@ -146,72 +409,147 @@ def _crossing_frequencies(Hm: np.ndarray) -> np.ndarray:
     return np.unique(np.abs(lam[near].imag))
 
 
+def _search_scale(ev: _Evaluator, w: np.ndarray) -> np.ndarray:
+    """Newton step cap at ``w``: the distance to the nearest pole (the width of a resonance there)."""
+    d = np.abs(1j * w[:, None] - ev.lam[None, :]).min(axis=1)
+    return np.maximum(d, 1e-12 * np.maximum(w, 1.0))
+
+
+def _best_local_maximum(ev: _Evaluator, starts: np.ndarray):
+    """Newton from ``starts``; returns the frequency of the best local maximum and its search value."""
+    starts = np.unique(starts)
+    w, f = _newton_peaks(ev, starts, _search_scale(ev, starts))
+    j = int(np.argmax(np.where(np.isfinite(f), f, -np.inf)))
+    return float(w[j]), float(f[j])
+
+
+def _lower_bound(ev: _Evaluator, w: float):
+    """(guaranteed lower bound, computed sigma_max, relative error bound) at ``w``."""
+    s, rel = ev._accurate_one(w) if math.isfinite(w) else (ev.sigma_d, 10 * EPS)
+    low = s * (1.0 - rel) if math.isfinite(s) and rel < 1.0 else 0.0
+    return low, s, rel
+
+
+def _first_level(ev: _Evaluator):
+    r"""Best of :math:`\bar\sigma(D)` (infinity) and the peak found by Newton from 0 and every
+    modal frequency :math:`\mathrm{Im}\,\lambda_i \ge 0`, :math:`|\lambda_i|` (real poles)."""
+    lam = ev.lam
+    starts = np.concatenate([[0.0], lam.imag[lam.imag > 0], np.abs(lam.real[lam.imag == 0])])
+    w, _ = _best_local_maximum(ev, starts)
+    low, s, rel = _lower_bound(ev, w)
+    d_low = ev.sigma_d * (1.0 - 10 * EPS)
+    if d_low >= low:
+        return d_low, ev.sigma_d, math.inf, 10 * EPS
+    return low, s, w, rel
+
+
+def _achieved(gamma: float, low: float, rtol: float) -> float:
+    return rtol if gamma <= (1.0 + rtol) * low else gamma / low - 1.0
+
+
+def _hinf_stable(ev: _Evaluator, rtol: float):
+    """The certified iteration; returns (value, frequency, achieved rtol, iterations, method)."""
+    low, s, w, rel = _first_level(ev)
+    if low <= 0.0:
+        return 0.0, w, rtol, 0, "trivial"
+    for it in range(1, _MAX_ITERATIONS + 1):
+        # The level must clear the computed peak by its own error bound, else the peak itself crosses.
+        gamma = max((1.0 + rtol) * low, s * (1.0 + rel) * (1.0 + 0.5 * rtol))
+        cand = _crossing_frequencies(_hamiltonian(ev.A, ev.B, ev.C, ev.D, gamma))
+        if cand.size == 0:
+            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        cand = np.concatenate([[0.0], np.sort(cand)])
+        w2, _ = _best_local_maximum(ev, np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])]))
+        if math.isfinite(w) and abs(w2 - w) <= 1e-9 * max(w, 1e-300):
+            # Newton from every candidate and midpoint climbed back to the peak already evaluated,
+            # which is below the level: no interval where sigma_max > gamma (Notes of hinf_norm).
+            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        low2, s2, rel2 = _lower_bound(ev, w2)
+        if s2 > gamma:                       # sigma_max above the level: raise it and repeat
+            low, s, w, rel = low2, s2, w2, rel2
+            continue
+        if low2 > low:                       # a better value below the proved level
+            low, w = low2, w2
+        return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+    return low, w, math.inf, _MAX_ITERATIONS, "hamiltonian-capped"
+
+
+def _prepare(A, B, C, D):
+    A, B, C, D = _as_system(A, B, C, D)
+    As, Bs, Cs = _balance(A, B, C)
+    modal = _Modal(As) if As.shape[0] else None
+    return As, Bs, Cs, D, modal
+
+
 def hinf_norm(A, B, C, D, rtol: float = 1e-9) -> HinfNorm:
-    """H-infinity norm by the Boyd--Balakrishnan / Bruinsma--Steinbuch two-step iteration.
+    """H-infinity norm with a certified bracket.
 
     Parameters
     ----------
     A, B, C, D : array_like
         State-space matrices of :math:`G(s) = D + C (sI - A)^{-1} B`.
     rtol : float
-        Relative accuracy: the true norm lies in ``[value, (1 + rtol) value]``.
+        Requested relative accuracy: the true norm lies in ``[value, (1 + rtol) value]``.
 
     Returns
     -------
     HinfNorm
-        ``value`` is a lower bound (an attained :math:`\\sigma_{\\max}`) within ``rtol`` of the norm;
-        ``value = inf, stable = False`` if ``A`` is not Hurwitz.
+        ``value`` is a lower bound (an attained :math:`\\bar\\sigma`, less its evaluation error
+        bound); ``rtol`` is the achieved bracket (the requested one unless floating point cannot
+        resolve it, ``inf`` if the iteration did not close). ``stability`` is from
+        :func:`stability`; an unstable system has ``value = inf``, an undecided one keeps a finite
+        lower bound with ``rtol = inf``.
 
     Notes
     -----
-    At each level :math:`\\gamma = (1 + r)\\,\\gamma_{lb}` the eigenvalues of the Hamiltonian
-    that are within a loose relative distance of the imaginary axis give candidate crossing
-    frequencies (0 is always added). Every interval where :math:`\\sigma_{\\max} > \\gamma`
-    has its ends among the true crossings, so it contains the midpoint of two consecutive
-    candidates; spurious candidates only add midpoints. If no midpoint exceeds
-    :math:`\\gamma`, then :math:`\\|G\\|_\\infty \\le \\gamma` and the iteration stops.
+    1. *Lower bound.* Safeguarded Newton on :math:`\\bar\\sigma^2(\\omega)` from 0 and every modal
+       frequency (exact derivatives from the modal form); the best local maxima are re-evaluated by a
+       direct, backward-stable solve, and the value is that :math:`\\bar\\sigma` less its first-order
+       error bound (:meth:`_Evaluator.accurate`). On lightly damped systems the peaks sit at the
+       modal frequencies, so this first value is usually already the norm.
+    2. *Upper bound.* At the level :math:`\\gamma = (1 + r)\\,\\mathrm{value}` (raised, if needed,
+       above the computed peak plus its error bound), the eigenvalues of
+       :math:`\\mathcal{H}(\\gamma)` within a loose relative distance ``1e-6 ||H||`` of the axis give
+       candidate crossings (0 is always added). Every interval where :math:`\\bar\\sigma > \\gamma`
+       has its two ends among the true crossings, so it contains the midpoint of two consecutive
+       candidates; Newton is started from every candidate and every midpoint, so a crossing whose
+       computed frequency is off (a stiff or lightly damped loop, where the eigenvalues of
+       :math:`\\mathcal{H}` lose digits) still leads to the peak. If no start climbs above
+       :math:`\\gamma`, :math:`\\|G\\|_\\infty \\le \\gamma`; otherwise the level is raised and the
+       test repeated. The residual assumption is that a true crossing is computed within the loose
+       band (an eigenvalue condition number below about :math:`10^{-6} / (n\\epsilon)`).
     """
-    A, B, C, D = _as_system(A, B, C, D)
-    if not is_hurwitz(A):
-        return HinfNorm(math.inf, math.nan, False, rtol, 0, "unstable")
-    if B.shape[1] == 0 or C.shape[0] == 0:
-        return HinfNorm(0.0, 0.0, True, rtol, 0, "empty")
-    w0 = np.concatenate([[0.0, math.inf], _modal_frequencies(A)])
-    s0 = sigma_max(A, B, C, D, w0)
-    best = int(np.argmax(s0))
-    lb, w_peak = float(s0[best]), float(w0[best])
-    if lb == 0.0 or A.shape[0] == 0:
-        return HinfNorm(lb, w_peak, True, rtol, 0, "trivial")
-    for it in range(1, _MAX_ITERATIONS + 1):
-        gamma = (1.0 + rtol) * lb
-        s, w = level_test(A, B, C, D, gamma)
-        if s <= gamma:
-            return HinfNorm(lb, w_peak, True, rtol, it, "hamiltonian")
-        lb, w_peak = s, w
-    return HinfNorm(lb, w_peak, True, rtol, _MAX_ITERATIONS, "hamiltonian-capped")
+    As, Bs, Cs, D, modal = _prepare(A, B, C, D)
+    if As.shape[0] == 0 or Bs.shape[1] == 0 or Cs.shape[0] == 0:
+        value = float(np.linalg.norm(D, 2)) if D.size else 0.0
+        return HinfNorm(value, math.inf if value else 0.0, True, rtol, 0,
+                        "trivial" if As.shape[0] == 0 else "empty", "stable")
+    verdict = _stability_of(As, modal)
+    if verdict == "unstable":
+        return HinfNorm(math.inf, math.nan, False, rtol, 0, "unstable", verdict)
+    ev = _Evaluator(As, Bs, Cs, D, modal)
+    if verdict == "undecided":
+        low, _, w, _ = _first_level(ev)
+        return HinfNorm(low, w, False, math.inf, 0, "undecided-stability", verdict)
+    value, w, achieved, it, method = _hinf_stable(ev, rtol)
+    return HinfNorm(value, w, True, achieved, it, method, verdict)
 
 
 def level_test(A, B, C, D, gamma: float) -> tuple[float, float]:
-    r"""One level-set step: largest :math:`\sigma_{\max}` at the candidate crossings of level
-    ``gamma`` and the midpoints between consecutive ones, and its frequency.
+    r"""One level-set step: the largest :math:`\sigma_{\max}` found by Newton from the candidate
+    crossings of level ``gamma`` and the midpoints between consecutive ones, and its frequency.
 
     For a stable system with :math:`\gamma > \sigma_{\max}(D)`: if the returned value is
     ``<= gamma`` then :math:`\|G\|_\infty \le \gamma` (see :func:`hinf_norm`).
     """
-    A, B, C, D = _as_system(A, B, C, D)
-    cand = np.unique(np.concatenate([[0.0], _crossing_frequencies(_hamiltonian(A, B, C, D,
+    As, Bs, Cs, D, modal = _prepare(A, B, C, D)
+    if As.shape[0] == 0 or Bs.shape[1] == 0 or Cs.shape[0] == 0:
+        return (float(np.linalg.norm(D, 2)) if D.size else 0.0), math.inf
+    ev = _Evaluator(As, Bs, Cs, D, modal)
+    cand = np.unique(np.concatenate([[0.0], _crossing_frequencies(_hamiltonian(As, Bs, Cs, D,
                                                                                gamma))]))
-    pts = np.concatenate([0.5 * (cand[:-1] + cand[1:]), cand])
-    s = sigma_max(A, B, C, D, pts)
-    if cand.size > 1:
-        # The crossings come from eigenvalues of the Hamiltonian, whose imaginary parts can be off
-        # when ||H|| is large (a stiff closed loop): the midpoint may then miss a sharp peak that lies
-        # between them. A golden-section search on every bracket finds it; its values are sigma_max
-        # at actual frequencies, so they can only raise the lower bound.
-        ref_pts, ref_s = _golden_refine(A, B, C, D, cand[:-1], cand[1:], iterations=40)
-        pts, s = np.concatenate([pts, ref_pts]), np.concatenate([s, ref_s])
-    j = int(np.argmax(s))
-    return float(s[j]), float(pts[j])
+    w, _ = _best_local_maximum(ev, np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])]))
+    return _lower_bound(ev, w)[1], w
 
 
 def _golden_refine(A, B, C, D, lo, hi, iterations=60):
@@ -235,18 +573,19 @@ def _golden_refine(A, B, C, D, lo, hi, iterations=60):
 
 
 def hinf_norm_grid(A, B, C, D, n_points: int = 400) -> HinfNorm:
-    """Guaranteed LOWER bound of the H-infinity norm from a frequency grid.
+    """LOWER bound of the H-infinity norm from a frequency grid (an independent second method).
 
     A log grid spanning two decades beyond the modal frequencies (plus the modal frequencies
     themselves, 0 and infinity) is refined by golden-section search around its five largest local
-    maxima. Every value is :math:`\\sigma_{\\max}` at an actual frequency, so the result never
-    exceeds the true norm; ``rtol`` is reported as NaN (no accuracy claim).
+    maxima. Every value is :math:`\\sigma_{\\max}` at an actual frequency, so the result does not
+    exceed the true norm beyond the evaluation error; ``rtol`` is reported as NaN (no accuracy claim).
     """
     A, B, C, D = _as_system(A, B, C, D)
-    if not is_hurwitz(A):
-        return HinfNorm(math.inf, math.nan, False, math.nan, 0, "unstable")
+    verdict = stability(A)
+    if verdict == "unstable":
+        return HinfNorm(math.inf, math.nan, False, math.nan, 0, "unstable", verdict)
     if B.shape[1] == 0 or C.shape[0] == 0:
-        return HinfNorm(0.0, 0.0, True, math.nan, 0, "empty")
+        return HinfNorm(0.0, 0.0, True, math.nan, 0, "empty", verdict)
     modal = _modal_frequencies(A)
     lo = modal.min() / 100 if modal.size else 1e-3
     hi = modal.max() * 100 if modal.size else 1e3
@@ -260,45 +599,69 @@ def hinf_norm_grid(A, B, C, D, n_points: int = 400) -> HinfNorm:
         pts, vals = np.concatenate([w, rp]), np.concatenate([s, rv])
     pts, vals = np.append(pts, math.inf), np.append(vals, sigma_max(A, B, C, D, [math.inf]))
     j = int(np.argmax(vals))
-    return HinfNorm(float(vals[j]), float(pts[j]), True, math.nan, int(pts.size), "grid")
+    return HinfNorm(float(vals[j]), float(pts[j]), verdict == "stable", math.nan, int(pts.size),
+                    "grid", verdict)
+
+
+def _modal_frequencies(A: np.ndarray) -> np.ndarray:
+    lam = np.linalg.eigvals(A) if A.shape[0] else np.zeros(0)
+    w = np.concatenate([np.abs(lam.imag), np.abs(lam)])
+    return np.unique(w[w > 0])
 
 
 def evaluation_tolerance(A, frequency: float) -> float:
     """Stated relative error bound of one evaluation of :math:`\\sigma_{\\max}(G(j\\omega))`.
 
     First-order: the backward-stable solve of :math:`(j\\omega I - A) X = B` has relative error
-    at most :math:`c\\,n\\,\\epsilon\\,\\kappa(j\\omega I - A)`; we use :math:`c = 10`.
+    at most :math:`c\\,n\\,\\epsilon\\,\\kappa(j\\omega I - A)`; we use :math:`c = 10` on the balanced
+    matrix (an exact similarity, which the evaluation also uses).
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     n = A.shape[0]
     if n == 0 or not math.isfinite(frequency):
         return 10 * EPS
-    kappa = np.linalg.cond(1j * frequency * np.eye(n) - A)
+    As = _balance(A, np.zeros((n, 0)), np.zeros((0, n)))[0]
+    kappa = np.linalg.cond(1j * frequency * np.eye(n) - As)
     return float(min(10 * n * EPS * kappa, 1.0))
+
+
+def _undecided_checks(i, exact, gamma, prefix):
+    ev = {"norm_lower": exact.value, "gamma": gamma, "method": exact.method,
+          "stability": exact.stability, "note": "closed-loop stability cannot be decided in floating "
+          "point (an eigenvalue within its error bound of the imaginary axis)"}
+    return (Check.from_margin(f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: closed-loop stability "
+                              "undecided, H-infinity norm not certified (Theorem 1)", math.nan,
+                              math.inf, ev),
+            Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: stability "
+                              "undecided, no self-consistency check", math.nan, math.inf, ev))
 
 
 def _vertex_checks(i, system, gamma, rtol, prefix):
     A = system[0]
     exact = hinf_norm(*system, rtol=rtol)
-    grid = hinf_norm_grid(*system)
-    if not exact.stable:
-        ev = {"norm": "inf", "gamma": gamma, "method": exact.method, "stable": False}
-        return (Check.from_margin(f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: closed loop not "
-                                  "Hurwitz, H-infinity norm infinite (Theorem 1)", -math.inf,
+    if exact.stability == "undecided":
+        return _undecided_checks(i, exact, gamma, prefix)
+    if exact.stability == "unstable":
+        ev = {"norm": "inf", "gamma": gamma, "method": exact.method, "stable": False,
+              "stability": "unstable"}
+        return (Check.from_margin(f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: closed loop proved "
+                                  "unstable, H-infinity norm infinite (Theorem 1)", -math.inf,
                                   rtol, ev),
                 Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: both "
                                   "methods report an unstable closed loop", math.inf, 1e-9, ev))
+    grid = hinf_norm_grid(*system)
     tol_eval = evaluation_tolerance(A, exact.frequency)
-    tol = rtol * exact.value / gamma + tol_eval
-    ev = {"norm": exact.value, "norm_upper": exact.value * (1 + rtol), "frequency": exact.frequency,
-          "gamma": gamma, "method": exact.method, "iterations": exact.iterations, "rtol": rtol}
+    tol = exact.rtol * exact.value / gamma + tol_eval
+    ev = {"norm": exact.value, "norm_upper": exact.value * (1 + exact.rtol),
+          "frequency": exact.frequency, "gamma": gamma, "method": exact.method,
+          "iterations": exact.iterations, "rtol": exact.rtol, "stability": exact.stability}
     hinf = Check.from_margin(
         f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: ||T_wz||_inf < gamma (Theorem 1, LMI (12))",
         (gamma - exact.value) / gamma, tol, ev)
     # Certify an upper bound with room above the rtol bracket, so agreement is decidable.
     # The room must exceed the evaluation error of sigma_max(G(jw)) (tol_eval), or a grid that found
     # the peak exactly -- the good case -- would be undecidable.
-    upper = exact.value * (1 + max(_GRID_SLACK * rtol, 10.0 * tol_eval))
+    upper = exact.value * (1 + max(_GRID_SLACK * exact.rtol, 10.0 * tol_eval))
     found = level_test(*system, upper)[0] if upper > 0 else 0.0
     if upper > 0:
         margin = (upper - max(grid.value, found)) / upper
@@ -325,13 +688,15 @@ def check_hinf(closed_loops, gamma: float | None, label_prefix: str = "hinf",
     label_prefix : str
         Ids are ``{label_prefix}.v{i}`` and ``{label_prefix}-grid.v{i}`` (1-based ``i``).
     rtol : float
-        Accuracy of :func:`hinf_norm`.
+        Requested accuracy of :func:`hinf_norm`.
 
     Returns
     -------
     list of Check
         Family ``hinf``: margin :math:`(\\gamma - \\|T\\|_\\infty)/\\gamma`, tolerance
-        ``rtol * norm / gamma`` plus the evaluation error of :func:`evaluation_tolerance`.
+        ``rtol * norm / gamma`` (the achieved ``rtol``) plus the evaluation error of
+        :func:`evaluation_tolerance`; a loop proved unstable fails, a loop whose stability is
+        undecided gives an inconclusive pair (margin NaN).
         Family ``hinf-grid``: margin ``(upper - grid) / upper`` with
         ``upper = (1 + 100 rtol) value`` certified by one more :func:`level_test`; it fails if the
         grid (or the level test) finds a larger gain than the Hamiltonian method certified.

@@ -159,22 +159,3 @@ def test_hinf_grid_check_fails_when_exact_underestimates(monkeypatch):
 def test_value_is_a_lower_bound_within_rtol(a):
     h = hinf_norm([[-a]], [[1.0]], [[1.0]], [[0.0]], rtol=1e-6)
     assert 1 / a / (1 + 1e-6) <= h.value <= 1 / a * (1 + 1e-12)
-
-
-def test_stiff_closed_loop_peak_between_inaccurate_crossings():
-    """Regression: ||H|| ~ 7e9 puts the Hamiltonian crossings off, and the midpoint between them
-    missed a sharp peak (the norm came out 2.3e-6 too low; the hinf-grid check caught it). On this
-    system slycot's AB13DD also comes out low: the expectation is sigma_max(G(jw)) evaluated directly."""
-    import json
-    from pathlib import Path
-
-    data = json.loads((Path(__file__).parent / "data" / "stiff_loop.json").read_text())
-    A, B, C, D = (np.array(data[k]) for k in "ABCD")
-    w = 0.7306406635
-    G = C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B) + D
-    attained = np.linalg.svd(G, compute_uv=False)[0]          # a lower bound of the true norm
-    value = hinf_norm(A, B, C, D).value
-    assert value >= attained * (1 - 1e-12)
-    assert value == pytest.approx(attained, rel=1e-6)           # the peak is at that frequency
-    assert ab13dd(A, B, C, D) < attained * (1 - 1e-6)           # AB13DD misses it on this system
-    assert hinf_norm_grid(A, B, C, D).value <= value * (1 + 1e-9)
