@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from lmifb.spec import Feedback
+
 from ._figures import runs_of
 from ._template import TEMPLATE
 
@@ -284,7 +286,7 @@ def _printed_poles(docs) -> str:
         for row3, b2 in (("A1_row3", "B1"), ("A2_row3", "B2")):
             A = np.array([[0, 0, 1, -1], [0, 0, 0, 1], PRINTED_63[row3], [900, -2500, 7.5, -12.5]], dtype=float)
             B = np.array(PRINTED_63[b2], dtype=float)[:, None]
-            if doc["design"]["feedback"] == "position":
+            if Feedback(doc["design"]["feedback"]) is Feedback.POSITION:
                 Aa = np.block([[A, B], [np.zeros((1, 5))]])
                 Ba = np.vstack([np.zeros((4, 1)), [[1.0]]])
             else:

@@ -33,6 +33,7 @@ from lmifb.design_file import load_design, read_json_file
 from lmifb.errors import InfeasibleError, LmifbError
 from lmifb.pipeline import design
 from lmifb.simulation import simulate
+from lmifb.spec import Feedback
 
 from ._document import render_document
 from ._figures import write_figures
@@ -202,14 +203,14 @@ def output_alternatives(low_res: bool) -> list[dict[str, Any]]:
     rows = []
     for label in chosen:
         row: dict[str, Any] = {"output": label}
-        for feedback in ("position", "velocity"):
-            raw = read_example(f"quanser_suspension_{feedback}.json", low_res)
+        for feedback in (Feedback.POSITION, Feedback.VELOCITY):
+            raw = read_example(f"quanser_suspension_{feedback.value}.json", low_res)
             raw.pop("simulations", None)
             raw["output"] = {**SUSPENSION_OUTPUTS[label], "names": [f"y{i + 1}" for i in
                                                                      range(len(SUSPENSION_OUTPUTS[label]["C"]))]}
             outcome = run_design_file(raw, simulate_and_certify=False)
             doc = outcome["doc"]
-            row[feedback] = {"gamma": None if doc is None else doc["lmi"]["gamma"],
+            row[feedback.value] = {"gamma": None if doc is None else doc["lmi"]["gamma"],
                              "hinf_norm_vertices": None if doc is None else hinf_at_vertices(doc),
                              "error": outcome["error"]}
         rows.append(row)
