@@ -75,6 +75,9 @@ class ResultData:
     gamma: float | None
     controller: dict[str, Any]
     raw: dict[str, Any]
+    # Entrywise bounds |P - vertex| of the plant matrices at each vertex (``None``: exact vertices).
+    # Set by :func:`proofs_check.scope.derive_scope`; never read from the document.
+    radii: tuple[Vertex, ...] | None = None
 
     @property
     def n_aug(self) -> int:

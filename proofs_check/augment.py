@@ -40,6 +40,20 @@ def augment(kind: str, v: Vertex) -> Vertex:
     return Vertex(A=A, B=B, H=H, C=C, D=D, G=v.G.copy())
 
 
+def augment_radius(kind: str, r: Vertex) -> Vertex:
+    """Entrywise bounds on the augmented matrices from entrywise bounds ``r`` on the plant's.
+
+    The augmentation only places plant blocks next to constant blocks (0, I, -I), which are exact, so
+    the bound of each augmented entry is the bound of the plant entry it copies (or 0)."""
+    a = augment(kind, r)
+    B = np.zeros_like(a.B)
+    if kind == "velocity":
+        B[: r.B.shape[0]] = r.B
+    elif kind == "state":
+        B = a.B
+    return Vertex(A=a.A, B=B, H=a.H, C=a.C, D=a.D, G=a.G)
+
+
 def closed_loop(kind: str, v: Vertex, K: np.ndarray) -> Vertex:
     """Design closed loop ``(A_aug - B_aug K, H_aug, C_aug - D_aug K, G)``; ``B`` and ``D`` of the
     returned vertex are the (unchanged) input matrices, kept for reference."""

@@ -48,7 +48,7 @@ import numpy as np
 from ._check import Check, Status
 from ._data import ResultData, Vertex
 from .augment import augment
-from .lmi import region_families
+from .lmi import Tracked, augmented_radii, lmi_block, region_families, symmetric_part
 
 MAX_SIZE = 64
 
@@ -183,11 +183,37 @@ def _check(cid: str, title: str, status: Status, evidence: dict) -> Check:
                  tolerance=0.0, evidence=evidence)
 
 
-def _all_blocks(data: ResultData, X: Dyadic, M: Dyadic) -> list[tuple[str, int, list[Dyadic]]]:
+def _all_blocks(data: ResultData, X: Dyadic, M: Dyadic, M_float: np.ndarray
+                ) -> list[tuple[str, int, list[Dyadic]]]:
     aug = [augment(data.feedback, v) for v in data.vertices]
-    return [(name, i, blocks_exact(name, param, v, X, M))
-            for name, param in region_families(data) if param is not None
-            for i, v in enumerate(aug, start=1)]
+    radii = augmented_radii(data)
+    out = []
+    for name, param in region_families(data):
+        if param is None:
+            continue
+        for i, (v, r) in enumerate(zip(aug, radii, strict=True), start=1):
+            blocks = blocks_exact(name, param, v, X, M)
+            if r is not None:
+                tau = enclosure_shift(name, param, v, r, data.X, M_float)
+                blocks = [b + _eye(b.N.shape[0], tau) for b in blocks]
+            out.append((name, i, blocks))
+    return out
+
+
+def enclosure_shift(name: str, param: float, v: Vertex, r: Vertex, X: np.ndarray, M: np.ndarray
+                    ) -> float:
+    """An upper bound ``tau`` of ``||L(P) - L(v)||_2`` over every plant ``|P - v| <= r`` (entrywise).
+
+    From the rigorous forming-error bound ``E`` of :func:`proofs_check.lmi.lmi_block` started at the
+    radii: ``|L(P) - L_float| <= E`` and ``|L(v) - L_float| <= E``, so ``2 ||E||_F`` bounds it. Proving
+    ``L(v) + tau I < 0`` exactly then proves ``L(P) < 0`` for every such plant. The sector block is
+    divided by ``sin(theta)`` here (see :func:`blocks_exact`), so is ``tau``."""
+    Xs = symmetric_part(X)
+    E = lmi_block(name, param, v, Xs, Tracked.exact(M), r).error
+    tau = 2.0 * float(np.linalg.norm(E, "fro")) * (1 + 1e-9) + 1e-300
+    if name == "theta":
+        tau /= math.sin(math.radians(float(param))) * (1 - 1e-12)
+    return tau
 
 
 def check_lmis_exact(data: ResultData) -> list[Check]:
@@ -198,7 +224,7 @@ def check_lmis_exact(data: ResultData) -> list[Check]:
     X = Dyadic(Xf.N + Xf.N.T, Xf.shift + 1)  # (X + X^T) / 2, exact
     status, ev = prove_negative_definite([-X])
     checks = [_check("lmi-exact.X", "X > 0 (exact)", status, ev)]
-    for name, i, blocks in _all_blocks(data, X, Dyadic.from_float(data.M)):
+    for name, i, blocks in _all_blocks(data, X, Dyadic.from_float(data.M), data.M):
         status, ev = prove_negative_definite(blocks)
         checks.append(_check(f"lmi-exact.{name}.v{i}", f"{name} LMI at vertex {i} (exact)", status, ev))
     checks.append(_gain_check(data, X))
@@ -208,8 +234,9 @@ def check_lmis_exact(data: ResultData) -> list[Check]:
 def _gain_check(data: ResultData, X: Dyadic) -> Check:
     """The stored K satisfies the LMIs with the stored X and M' = K X (exact)."""
     M_gain = Dyadic.from_float(data.K) @ X
+    M_float = data.K @ ((data.X + data.X.T) / 2)
     statuses, evidence = [], {}
-    for name, i, blocks in _all_blocks(data, X, M_gain):
+    for name, i, blocks in _all_blocks(data, X, M_gain, M_float):
         status, ev = prove_negative_definite(blocks)
         statuses.append(status)
         evidence[f"{name}.v{i}"] = ev

@@ -30,7 +30,7 @@ import numpy as np
 
 from ._check import Check
 from ._data import ResultData, Vertex
-from .augment import augment
+from .augment import augment, augment_radius
 
 U = np.finfo(float).eps / 2
 EIG_CONSTANT = 4.0
@@ -106,15 +106,25 @@ def _sincos(theta_deg: float) -> tuple[float, float, float, float]:
     return s, 2 * (3 * U * t + 2 * U * abs(s)), c, 2 * (3 * U * t + 2 * U * abs(c))
 
 
-def lmi_block(name: str, param: float | None, v: Vertex, X: Tracked, M: Tracked) -> Tracked:
-    """The LMI matrix of family ``name`` at the augmented vertex ``v`` (must be negative definite)."""
-    A, B = Tracked.exact(v.A), Tracked.exact(v.B)
+def _plant(value: np.ndarray, radius: np.ndarray | None) -> Tracked:
+    """A plant matrix whose entries are known to within ``radius`` (the scope's enclosure)."""
+    value = np.asarray(value, dtype=float)
+    return Tracked(value, np.zeros_like(value) if radius is None else np.asarray(radius, dtype=float))
+
+
+def lmi_block(name: str, param: float | None, v: Vertex, X: Tracked, M: Tracked,
+              r: Vertex | None = None) -> Tracked:
+    """The LMI matrix of family ``name`` at the augmented vertex ``v`` (must be negative definite).
+
+    ``r`` bounds the distance of the true plant matrices to ``v`` entrywise; the returned error bound
+    then covers every plant in that box (the block is affine in the plant matrices)."""
+    A, B = _plant(v.A, r and r.A), _plant(v.B, r and r.B)
     W = add(matmul(A, X), matmul(B, M), -1.0)
     He = add(W, W.T)
     if name == "hinf":  # LMI (12)
         p, ny = v.H.shape[1], v.C.shape[0]
-        Z = add(matmul(Tracked.exact(v.C), X), matmul(Tracked.exact(v.D), M), -1.0)
-        H, G = Tracked.exact(v.H), Tracked.exact(v.G)
+        Z = add(matmul(_plant(v.C, r and r.C), X), matmul(_plant(v.D, r and r.D), M), -1.0)
+        H, G = _plant(v.H, r and r.H), _plant(v.G, r and r.G)
         return block([[He, H, Z.T], [H.T, _eye(p, -float(param)), G.T], [Z, G, _eye(ny, -1.0)]])
     if name == "alpha":  # LMI (14)
         return add(He, scale(2.0 * float(param or 0.0), X))
@@ -186,13 +196,24 @@ def region_families(data: ResultData) -> list[tuple[str, float | None]]:
         wanted.add("radius")
     if reg.theta_deg is not None:
         wanted.add("theta")
-    if data.objective == "hinf":
-        wanted.add("hinf")
+    if data.objective == "hinf" or hinf_level(data) is not None:
+        wanted.add("hinf")   # a stored gamma / mu is a claim: LMI (12) must back it
     if not wanted & {"hinf", "alpha", "theta"}:
         wanted.add("alpha")
-    params = {"hinf": data.mu, "alpha": reg.alpha or 0.0, "radius": reg.radius,
+    params = {"hinf": hinf_level(data), "alpha": reg.alpha or 0.0, "radius": reg.radius,
               "theta": reg.theta_deg}
     return [(f, params[f]) for f in ("hinf", "alpha", "radius", "theta") if f in wanted]
+
+
+def hinf_level(data: ResultData) -> float | None:
+    """The mu for which LMI (12) is checked: the stored mu, or a value not above gamma^2 so that a
+    proof with it proves ``||T||_inf < gamma`` for the printed gamma itself."""
+    levels = []
+    if data.mu is not None:
+        levels.append(data.mu)
+    if data.gamma is not None:
+        levels.append(math.nextafter(data.gamma * data.gamma * (1 - 4 * U), 0.0))
+    return min(levels) if levels else None
 
 
 _TITLES = {"hinf": "H-infinity LMI (12) of Theorem 1", "alpha": "decay-rate LMI (14) of Theorem 2",
@@ -208,16 +229,24 @@ def lmi_checks(data: ResultData, X: Tracked, M: Tracked, prefix: str = "lmi", fa
     checks = [negative_definite_check(f"{prefix}.X", family, "Lyapunov matrix X is positive definite",
                                       scale(-1.0, X))]
     aug = [augment(data.feedback, v) for v in data.vertices]
+    radii = augmented_radii(data)
     for name, param in (region_families(data) if families is None else families):
-        for i, v in enumerate(aug, start=1):
+        for i, (v, r) in enumerate(zip(aug, radii, strict=True), start=1):
             cid, title = f"{prefix}.{name}.v{i}", f"{_TITLES[name]} at vertex {i}"
             if param is None:
                 checks.append(Check.from_margin(cid, family, title, -math.inf, 0.0,
                                                 {"reason": f"parameter of family {name} is missing"}))
                 continue
             checks.append(negative_definite_check(cid, family, title,
-                                                  lmi_block(name, param, v, X, M)))
+                                                  lmi_block(name, param, v, X, M, r)))
     return checks
+
+
+def augmented_radii(data: ResultData) -> list[Vertex | None]:
+    """Entrywise enclosure radii of the augmented vertices (``None`` where the vertices are exact)."""
+    if data.radii is None:
+        return [None] * len(data.vertices)
+    return [augment_radius(data.feedback, r) for r in data.radii]
 
 
 def check_lmis(data: ResultData) -> list[Check]:

@@ -22,9 +22,11 @@ import math
 import numpy as np
 
 from ._check import Check
-from ._data import Region, ResultData
+from ._data import Region, ResultData, Vertex
 from ._expr import evaluate_matrix
-from .augment import augment
+from .augment import augment, augment_radius
+from .grids import box_samples, simplex_grid
+from .scope import expression_source
 
 EPS = np.finfo(float).eps
 
@@ -82,27 +84,13 @@ def check_poles(data: ResultData) -> list[Check]:
     B = np.stack([a.B for a in aug])
     Acl = A - B @ data.K
     forming = (np.abs(B) @ np.abs(data.K)) * (data.m + 1) * EPS + np.abs(Acl) * EPS
+    if data.radii is not None:   # the scope's enclosure of the vertex plants
+        rad = [augment_radius(data.feedback, r) for r in data.radii]
+        forming = forming + np.stack([r.A + r.B @ np.abs(data.K) for r in rad])
     w, margins, tols = eig_margins(Acl, data.region, np.linalg.norm(forming, axis=(1, 2)))
     return [_point_check(f"poles.v{i + 1}", "poles", f"closed-loop eigenvalues in S(alpha, r, theta) at vertex {i + 1}",
                          w[i], margins[i], tols[i], {"region": data.region.__dict__})
             for i in range(len(aug))]
-
-
-def simplex_grid(N: int, n_points: int, seed: int = 0) -> np.ndarray:
-    """Points of the unit simplex: vertices, a lattice on every edge, Dirichlet interior points."""
-    eye = np.eye(N)
-    if N == 1:
-        return eye
-    pairs = [(i, j) for i in range(N) for j in range(i + 1, N)]
-    budget = max(n_points - N, 0)
-    per_edge = max(1, min(budget // (2 * len(pairs)) if N > 2 else budget, 200))
-    t = np.linspace(0, 1, per_edge + 2)[1:-1, None]
-    edges = [t * eye[i] + (1 - t) * eye[j] for i, j in pairs]
-    points = np.vstack([eye, *edges])
-    if N > 2 and n_points > len(points):
-        rng = np.random.default_rng(seed)
-        points = np.vstack([points, rng.dirichlet(np.ones(N), n_points - len(points))])
-    return points
 
 
 def _stack_loops(data: ResultData, beta: np.ndarray) -> np.ndarray:
@@ -126,65 +114,56 @@ def check_poles_grid(data: ResultData, n_points: int = 2000) -> list[Check]:
                         w, margins, tols, lambda k: {"worst_beta": beta[k]})]
 
 
-def box_grid(parametric: dict, budget: int) -> dict[str, np.ndarray]:
-    """Lattice of the physical box (corners and edges included); fixed parameters are broadcast."""
-    names = list(parametric.get("interval_parameters") or [])
-    params = parametric.get("parameters") or {}
-    levels = max(2, int(math.floor(budget ** (1.0 / max(len(names), 1)))))
-    axes = [np.linspace(float(params[p]["min"]), float(params[p]["max"]), levels) for p in names]
-    mesh = [g.ravel() for g in np.meshgrid(*axes, indexing="ij")] if names else []
-    k = mesh[0].size if mesh else 1
-    values = {p: mesh[i] for i, p in enumerate(names)}
-    for p, spec in params.items():
-        if p not in values:
-            values[p] = np.full(k, float(spec["value"] if "value" in spec else spec["min"]))
-    return values
-
-
-def box_plants(data: ResultData, values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Plant matrices evaluated from ``plant.parametric.expressions`` at the given parameter points."""
-    expr = data.parametric["expressions"]
-    k = len(next(iter(values.values())))
+def box_plants(data: ResultData, values: dict[str, np.ndarray],
+               exprs: dict[str, list[list[str]]]) -> dict[str, np.ndarray]:
+    """Plant matrices evaluated from the expressions at the given parameter points."""
+    k = len(next(iter(values.values()))) if values else 1
     shapes = {"A": (data.n, data.n), "B": (data.n, data.m), "H": (data.n, data.p),
               "C": (data.ny, data.n), "D": (data.ny, data.m), "G": (data.ny, data.p)}
-    return {f: evaluate_matrix(expr.get(f, []), values, s, k) for f, s in shapes.items()}
+    return {f: evaluate_matrix(exprs.get(f, []), values, s, k) for f, s in shapes.items()}
 
 
-def _vertex_consistency(data: ResultData) -> Check:
-    corners = data.parametric.get("vertex_parameters") or []
-    fixed = box_grid(data.parametric, 1)
-    values = {p: np.array([c.get(p, fixed[p][0]) for c in corners], dtype=float) for p in fixed}
-    worst = math.inf if len(corners) != len(data.vertices) else 0.0
-    if corners and worst == 0.0:
-        plants = box_plants(data, values)
-        for f, stack in plants.items():
-            ref = np.stack([getattr(v, f) for v in data.vertices])
-            scale = max(1.0, float(np.max(np.abs(ref), initial=0.0)))
-            worst = max(worst, float(np.max(np.abs(stack - ref), initial=0.0)) / scale)
-    return Check.from_margin("consistency.parametric", "consistency",
-                             "expressions at the vertex parameters reproduce the stored vertices",
-                             1e-9 - worst, 0.0, {"relative_difference": worst, "threshold": 1e-9})
+def _realized_margins(data: ResultData, plants: dict[str, np.ndarray], count: int):
+    """Eigenvalue margins of the realized loop (plant + stored controller) at the first points."""
+    from .equivalence import expected_controller, realized_loop, stored_controller
+
+    try:
+        c = stored_controller(data, {k: v.shape for k, v in expected_controller(data).items()})
+    except np.linalg.LinAlgError:
+        return None
+    if isinstance(c, str):
+        return None
+    k = min(count, plants["A"].shape[0])
+    size = data.n + c["Ac"].shape[0]   # the omega states (omega' = w) are outside the loop: their
+    loops = np.stack([realized_loop(data, Vertex(**{f: plants[f][i] for f in "ABHCDG"}), c)[0]
+                      [:size, :size] for i in range(k)])   # rows are zero, eigenvalues 0
+    return eig_margins(loops, data.region)
 
 
-def check_poles_box(data: ResultData, budget: int = 1000) -> list[Check]:
-    """Family ``poles-box`` (+ ``consistency.parametric``) when ``plant.parametric`` is present."""
-    if not data.parametric or not data.parametric.get("expressions"):
+def check_poles_box(data: ResultData, budget: int = 1000, realized_points: int = 300) -> list[Check]:
+    """Family ``poles-box``: eigenvalues of the design loop and of the realized loop on samples of
+    the physical parameter box (evidence), when the plant is given by expressions."""
+    source = expression_source(data)
+    if source is None:
         return []
-    values = box_grid(data.parametric, budget)
-    plants = box_plants(data, values)
+    bounds, exprs = source
+    values = box_samples(bounds, budget)
+    plants = box_plants(data, values, exprs)
     Acl = batched_closed_loop(data.feedback, plants["A"], plants["B"], data.K)
     w, margins, tols = eig_margins(Acl, data.region)
-    affine = data.parametric.get("affine") or {}
-    leaves = not all(affine.values())
 
     def extra(k: int) -> dict:
         return {"worst_parameters": {p: float(v[k]) for p, v in values.items()},
-                "box_leaves_polytope": leaves,
-                "note": ("some entries are not affine in the parameters: the box is only sampled"
-                         if leaves else "entries affine in each parameter: the box maps into the polytope")}
-    return [_vertex_consistency(data),
-            _grid_check("poles-box", "poles-box", "eigenvalues in S(alpha, r, theta) on the physical box",
-                        w, margins, tols, extra)]
+                "note": "sampled evidence on the physical box (the proof is the LMIs on the scope)"}
+    checks = [_grid_check("poles-box", "poles-box", "eigenvalues in S(alpha, r, theta) on samples of "
+                          "the physical box (design loop)", w, margins, tols, extra)]
+    if data.feedback != "state":
+        realized = _realized_margins(data, plants, realized_points)
+        if realized is not None:
+            checks.append(_grid_check("poles-box.realized", "poles-box", "eigenvalues in S(alpha, r, "
+                                      "theta) on samples of the physical box (realized loop)",
+                                      *realized, extra))
+    return checks
 
 
 def _hinf_over(loops: list[tuple], gamma: float, cid: str, labels) -> Check:
@@ -205,7 +184,7 @@ def check_hinf_grid(data: ResultData, n_points: int = 50) -> list[Check]:
     gamma = data.gamma if data.gamma is not None else (math.sqrt(data.mu) if data.mu else None)
     if gamma is None or data.p == 0 or data.ny == 0:
         return []
-    beta = simplex_grid(len(data.vertices), n_points, seed=1)[:n_points]
+    beta = simplex_grid(len(data.vertices), n_points, seed=1)
     aug = [augment(data.feedback, v) for v in data.vertices]
     loops = []
     for b in beta:
@@ -213,9 +192,10 @@ def check_hinf_grid(data: ResultData, n_points: int = 50) -> list[Check]:
         G = sum(bi * v.G for bi, v in zip(b, data.vertices, strict=True))
         loops.append((A - Bm @ data.K, H, C - D @ data.K, G))
     checks = [_hinf_over(loops, gamma, "hinf-grid.simplex", lambda k: {"beta": beta[k]})]
-    if data.parametric and data.parametric.get("expressions"):
-        values = box_grid(data.parametric, n_points)
-        pl = box_plants(data, values)
+    source = expression_source(data)
+    if source is not None:
+        values = box_samples(source[0], n_points, line_points=3, seed=1)
+        pl = box_plants(data, values, source[1])
         Acl = batched_closed_loop(data.feedback, pl["A"], pl["B"], data.K)
         box_loops = [_box_loop(data, pl, Acl, k) for k in range(Acl.shape[0])]
         checks.append(_hinf_over(box_loops, gamma, "hinf-grid.box",
@@ -224,7 +204,6 @@ def check_hinf_grid(data: ResultData, n_points: int = 50) -> list[Check]:
 
 
 def _box_loop(data: ResultData, pl: dict, Acl: np.ndarray, k: int) -> tuple:
-    from ._data import Vertex
     v = Vertex(**{f: pl[f][k] for f in "ABHCDG"})
     a = augment(data.feedback, v)
     return (Acl[k], a.H, a.C - a.D @ data.K, a.G)

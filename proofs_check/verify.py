@@ -10,6 +10,7 @@ Equation numbers refer to the paper in ``../shared/paper/``. The document is rea
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Callable
@@ -20,6 +21,7 @@ import numpy as np
 
 from ._check import Certificate, Check
 from ._data import ResultData, ResultFormatError, parse_result
+from .scope import Scope, derive_scope
 
 __all__ = ["verify", "verify_file", "ResultFormatError"]
 
@@ -61,7 +63,6 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
     from . import equivalence, lmi, poles
     families: list[tuple[str, Callable]] = [
         ("controllability", lambda: _controllability(data)),
-        ("consistency", lambda: lmi.check_consistency(data) + equivalence.check_gain_blocks(data)),
         ("lmi", lambda: lmi.check_lmis(data)),
     ]
     if exact:
@@ -81,46 +82,35 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
     return families
 
 
-def _scope(data: ResultData, checks: list[Check]) -> str:
-    """Words on what was proved over which set."""
-    N = len(data.vertices)
-    parts = []
+def _scope_words(data: ResultData, scope: Scope, checks: list[Check]) -> str:
+    """Words on what was proved over which set (the first sentence is the scope itself)."""
+    parts = [scope.statement[0].upper() + scope.statement[1:] + "."]
     if data.X is not None:
         parts.append(
-            f"The LMIs of Theorems 1-2 were re-evaluated at all {N} vertices of the polytope with the "
-            "stored X and M (floating point with rigorous rounding bounds"
+            f"How: the LMIs of Theorems 1-2 were re-evaluated at all {len(data.vertices)} vertices with "
+            "the stored X and M (floating point with rigorous rounding bounds that also cover the "
+            "enclosure radii of the vertex plants"
             + (", and in exact rational arithmetic" if any(c.family == "lmi-exact" for c in checks) else "")
-            + "). The LMIs are affine in beta, so feasibility at the N vertices proves it on the whole "
-            "polytope (the Lyapunov matrix X is common): the region and H-infinity claims hold for every "
-            "plant in the convex hull of the vertices, for the gain K = M X^-1 "
-            "(lmi-exact.gain: for the stored floating-point K itself).")
+            + "); they are affine in the plant matrices and share one X, so they hold on the convex hull "
+            "of the vertices, which contains every plant of the scope.")
     else:
         lyap = [c for c in checks if c.family == "lyapunov" and c.id.endswith(".region")]
         if lyap and lyap[0].passed:
-            parts.append("Audit mode: a common Lyapunov matrix was found and verified, so quadratic "
-                         "D-stability of the given gain is certified on the whole polytope.")
+            parts.append("Audit mode: a common Lyapunov matrix was found and verified, so the region "
+                         "(quadratic D-stability) of the given gain is proved on the scope.")
         else:
             parts.append("Audit mode: no common Lyapunov matrix was verified; pole placement is only "
-                         "sampled (vertex and grid eigenvalues), not proved on the whole polytope.")
-    parts.append("Closed-loop eigenvalues were computed at the vertices and sampled on a simplex grid "
-                 "(evidence, not proof, between grid points).")
-    par = data.parametric
-    if par:
-        affine = par.get("affine") or {}
-        if all(affine.values()):
-            parts.append("The physical parameter box maps affinely into the polytope, so the polytope "
-                         "results cover the box.")
-        else:
-            parts.append("Some plant entries are not affine in the physical parameters "
-                         f"({', '.join(k for k, v in affine.items() if not v)}): the physical box is not "
-                         "contained in the polytope by construction and was only sampled (poles-box).")
+                         "sampled (vertex and grid eigenvalues), not proved on the scope.")
+    parts.append("Closed-loop eigenvalues and H-infinity norms were also sampled at the vertices, on a "
+                 "simplex grid and on the physical box (evidence; a sampled violation is a failure).")
     parts.append("The realized position/velocity controller was checked to be similar to the design "
-                 "closed loop at every vertex (equivalence), so every property of the design loop "
-                 "transfers to the implemented loop (for consistent initialization).")
+                 "closed loop at every vertex; both loops are affine in the plant matrices, so the "
+                 "similarity holds on the whole scope (for consistent initialization).")
     return " ".join(parts)
 
 
-def verify(result: dict[str, Any], grid_points: int = 2000, exact: bool = True) -> Certificate:
+def verify(result: dict[str, Any], grid_points: int = 2000, exact: bool = True,
+           design: dict[str, Any] | None = None) -> Certificate:
     """Re-derive every claim of a results document and return the certificate.
 
     Parameters
@@ -131,6 +121,9 @@ def verify(result: dict[str, Any], grid_points: int = 2000, exact: bool = True) 
         Number of points of the simplex grid of ``poles-grid``.
     exact
         Run the exact rational layer ``lmi-exact`` (slower).
+    design
+        The design document (parsed ``design.json``) the result claims to come from. The scope is then
+        derived from the design's own expressions and ``scope.binding`` checks the stored sha256.
 
     Returns
     -------
@@ -142,14 +135,38 @@ def verify(result: dict[str, Any], grid_points: int = 2000, exact: bool = True) 
     ResultFormatError
         If the document does not follow ``lmifb/result/v1`` (the message names the field).
     """
-    data = parse_result(result)
-    checks: list[Check] = []
+    stored = parse_result(result)
+    scope = derive_scope(stored, design)
+    checks: list[Check] = list(scope.checks)
+    checks.extend(_guarded("consistency", lambda: consistency_checks(stored)))
+    data = dataclasses.replace(stored, vertices=scope.vertices, radii=scope.radii,
+                               parametric=_parametric_of(stored, scope, design))
     for family, run in _families(data, grid_points, exact):
         checks.extend(_guarded(family, run))
-    return Certificate.from_checks(checks, _scope(data, checks))
+    return Certificate.from_checks(checks, _scope_words(data, scope, checks))
 
 
-def verify_file(path: str | Path, grid_points: int = 2000, exact: bool = True) -> Certificate:
+def _parametric_of(data: ResultData, scope: Scope, design: dict[str, Any] | None) -> dict | None:
+    """The expression source the box samplers use: the design's own when a design is given."""
+    if design is None or scope.kind == "vertices":
+        return data.parametric
+    from .scope import _source
+    source = _source(data, design)
+    if source is None:
+        return data.parametric
+    params, exprs = source
+    return {"parameters": {k: {"min": lo, "max": hi} for k, (lo, hi) in params.items()},
+            "expressions": exprs}
+
+
+def consistency_checks(data: ResultData) -> list[Check]:
+    """Family ``consistency`` on the stored document (stored vertices, augmented system, gain)."""
+    from . import equivalence, lmi
+    return lmi.check_consistency(data) + equivalence.check_gain_blocks(data)
+
+
+def verify_file(path: str | Path, grid_points: int = 2000, exact: bool = True,
+                design: str | Path | None = None) -> Certificate:
     """:func:`verify` on a ``results.json`` file.
 
     Raises
@@ -161,4 +178,10 @@ def verify_file(path: str | Path, grid_points: int = 2000, exact: bool = True) -
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
         raise ResultFormatError(f"$: {path} is not valid JSON ({exc})") from None
-    return verify(doc, grid_points=grid_points, exact=exact)
+    design_doc = None
+    if design is not None:
+        try:
+            design_doc = json.loads(Path(design).read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise ResultFormatError(f"$: {design} is not valid JSON ({exc})") from None
+    return verify(doc, grid_points=grid_points, exact=exact, design=design_doc)

@@ -87,8 +87,16 @@ def test_implied_family_is_checked_even_if_not_listed(design):
 
 
 def test_missing_mu_for_hinf_fails(design):
-    doc = modified(design, ["lmi", "mu"], None)
+    doc = modified(modified(design, ["lmi", "mu"], None), ["lmi", "gamma"], None)
     assert _by_id(check_lmis(parse_result(doc)))["lmi.hinf.v1"].status is Status.FAIL
+
+
+def test_stored_gamma_alone_is_proved_at_gamma_squared(design):
+    """A gamma without mu is still a claim: LMI (12) is checked at a level not above gamma^2."""
+    doc = modified(design, ["lmi", "mu"], None)
+    assert _by_id(check_lmis(parse_result(doc)))["lmi.hinf.v1"].passed
+    low = modified(doc, ["lmi", "gamma"], 0.5 * design["lmi"]["gamma"])
+    assert _by_id(check_lmis(parse_result(low)))["lmi.hinf.v1"].status is Status.FAIL
 
 
 def test_stability_is_always_required():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from _fixtures import make_result, modified, quarter_car, quarter_car_parametric
 
+from proofs_check import verify
 from proofs_check._check import Status
 from proofs_check._data import Region, parse_result
 from proofs_check.poles import (
@@ -55,7 +56,8 @@ def test_design_poles_pass(design):
     checks = check_poles(data) + check_poles_grid(data, 2000) + check_poles_box(data)
     assert all(c.passed for c in checks), [c.id for c in checks if not c.passed]
     box = _by_id(checks)["poles-box"]
-    assert box.evidence["box_leaves_polytope"] is True and "Ms" in box.evidence["worst_parameters"]
+    assert "Ms" in box.evidence["worst_parameters"] and box.evidence["n_points"] >= 1000
+    assert _by_id(checks)["poles-box.realized"].passed
 
 
 def test_pole_leaving_region_fails(design):
@@ -70,7 +72,7 @@ def test_pole_leaving_region_fails(design):
 
 def test_box_consistency_detects_wrong_expression(design):
     bad = modified(design, ["plant", "parametric", "expressions", "B", 2, 0], "2/Ms")
-    assert _by_id(check_poles_box(parse_result(bad)))["consistency.parametric"].status is Status.FAIL
+    assert _by_id(verify(bad, exact=False).checks)["consistency.scope-vertices"].status is Status.FAIL
 
 
 def test_box_family_fails_when_box_leaves_the_region(design):

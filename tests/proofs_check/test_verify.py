@@ -30,7 +30,8 @@ def test_correct_design_is_certified(design):
     families = {c.family for c in cert.checks}
     assert {"consistency", "lmi", "lmi-exact", "poles", "poles-grid", "poles-box", "hinf-grid",
             "equivalence"} <= families
-    assert "affine in beta" in cert.scope and "only sampled" in cert.scope
+    assert cert.scope.startswith("Proved for every plant with Ms in [1.5, 2.5] (the physical parameter box")
+    assert "lifted coordinates 1/(Ms)" in cert.scope
     assert json.dumps(cert.to_json())
 
 
