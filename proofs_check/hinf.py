@@ -23,6 +23,7 @@ stiff loops (entries :math:`\\omega^2` next to 1) from losing digits.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,7 +153,9 @@ def _lyapunov_stable(A: np.ndarray) -> bool:
     each decided with the a-priori error bounds of the products and of ``eigvalsh`` (Weyl)."""
     n = A.shape[0]
     try:
-        P = scipy.linalg.solve_continuous_lyapunov(A.T, -np.eye(n))
+        with warnings.catch_warnings():   # a near-singular equation is fine: P is verified below
+            warnings.simplefilter("ignore", RuntimeWarning)
+            P = scipy.linalg.solve_continuous_lyapunov(A.T, -np.eye(n))
     except (np.linalg.LinAlgError, ValueError):
         return False
     if not np.all(np.isfinite(P)):
@@ -637,7 +640,6 @@ def _undecided_checks(i, exact, gamma, prefix):
 
 
 def _vertex_checks(i, system, gamma, rtol, prefix):
-    A = system[0]
     exact = hinf_norm(*system, rtol=rtol)
     if exact.stability == "undecided":
         return _undecided_checks(i, exact, gamma, prefix)
@@ -649,30 +651,43 @@ def _vertex_checks(i, system, gamma, rtol, prefix):
                                   rtol, ev),
                 Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: both "
                                   "methods report an unstable closed loop", math.inf, 1e-9, ev))
-    grid = hinf_norm_grid(*system)
-    tol_eval = evaluation_tolerance(A, exact.frequency)
-    tol = exact.rtol * exact.value / gamma + tol_eval
+    # value <= ||T|| <= (1 + rtol) value, evaluation error included: the margin's own rounding is all
+    # that is left for the tolerance.
+    tol = exact.rtol * exact.value / gamma + 4 * EPS
     ev = {"norm": exact.value, "norm_upper": exact.value * (1 + exact.rtol),
           "frequency": exact.frequency, "gamma": gamma, "method": exact.method,
           "iterations": exact.iterations, "rtol": exact.rtol, "stability": exact.stability}
     hinf = Check.from_margin(
         f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: ||T_wz||_inf < gamma (Theorem 1, LMI (12))",
         (gamma - exact.value) / gamma, tol, ev)
-    # Certify an upper bound with room above the rtol bracket, so agreement is decidable.
-    # The room must exceed the evaluation error of sigma_max(G(jw)) (tol_eval), or a grid that found
-    # the peak exactly -- the good case -- would be undecidable.
-    upper = exact.value * (1 + max(_GRID_SLACK * exact.rtol, 10.0 * tol_eval))
-    found = level_test(*system, upper)[0] if upper > 0 else 0.0
+    return hinf, _grid_check(i, system, exact, prefix)
+
+
+def _grid_check(i, system, exact, prefix):
+    """``hinf-grid``: the grid's best point and one more level test at ``(1 + 100 rtol) value``, both
+    as certified lower bounds (:func:`_lower_bound`), must not exceed that certified upper bound."""
+    grid = hinf_norm_grid(*system)
+    As, Bs, Cs, D, modal = _prepare(*system)
+    evaluator = _Evaluator(As, Bs, Cs, D, modal)
+    grid_low = _lower_bound(evaluator, grid.frequency)[0]
+    upper = exact.value * (1 + _GRID_SLACK * max(exact.rtol, EPS))
+    found, found_w = 0.0, math.nan
+    if upper > 0 and As.shape[0] and Bs.shape[1] and Cs.shape[0]:
+        cand = np.unique(np.concatenate([[0.0], _crossing_frequencies(
+            _hamiltonian(As, Bs, Cs, D, upper))]))
+        found_w, _ = _best_local_maximum(evaluator, np.concatenate([cand, 0.5 * (cand[:-1] +
+                                                                                  cand[1:])]))
+        found = _lower_bound(evaluator, found_w)[0]
     if upper > 0:
-        margin = (upper - max(grid.value, found)) / upper
+        margin = (upper - max(grid_low, found)) / upper
     else:
         margin = math.inf if grid.value == 0 else -math.inf
-    gev = {"grid": grid.value, "grid_frequency": grid.frequency, "exact": exact.value,
-           "certified_upper": upper, "level_test_max": found, "points": grid.iterations}
-    grid_check = Check.from_margin(
+    gev = {"grid": grid.value, "grid_lower_bound": grid_low, "grid_frequency": grid.frequency,
+           "exact": exact.value, "certified_upper": upper, "level_test_max": found,
+           "level_test_frequency": found_w, "points": grid.iterations}
+    return Check.from_margin(
         f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: grid lower bound <= Hamiltonian "
-        "upper bound (self-consistency)", margin, max(tol_eval, 1e-12), gev)
-    return hinf, grid_check
+        "upper bound (self-consistency)", margin, 4 * EPS, gev)
 
 
 def check_hinf(closed_loops, gamma: float | None, label_prefix: str = "hinf",
@@ -694,12 +709,13 @@ def check_hinf(closed_loops, gamma: float | None, label_prefix: str = "hinf",
     -------
     list of Check
         Family ``hinf``: margin :math:`(\\gamma - \\|T\\|_\\infty)/\\gamma`, tolerance
-        ``rtol * norm / gamma`` (the achieved ``rtol``) plus the evaluation error of
-        :func:`evaluation_tolerance`; a loop proved unstable fails, a loop whose stability is
-        undecided gives an inconclusive pair (margin NaN).
+        ``rtol * norm / gamma`` with the achieved ``rtol`` of :func:`hinf_norm` (whose bracket
+        already contains the evaluation error); a loop proved unstable fails, a loop whose
+        stability is undecided gives an inconclusive pair (margin NaN).
         Family ``hinf-grid``: margin ``(upper - grid) / upper`` with
-        ``upper = (1 + 100 rtol) value`` certified by one more :func:`level_test`; it fails if the
-        grid (or the level test) finds a larger gain than the Hamiltonian method certified.
+        ``upper = (1 + 100 rtol) value`` certified by one more level test; the grid's best point and
+        the level test's are certified lower bounds, so it fails only if one of them provably
+        exceeds what the Hamiltonian method certified.
     """
     if gamma is None:
         return []
