@@ -274,6 +274,10 @@ class _Evaluator:
         self.C_ld, self.D_ld = C.astype(np.longdouble), D.astype(np.longdouble)
         self.absB, self.absC, self.absD = np.abs(B), np.abs(C), np.abs(D)
         self.absCH = self.absC.T
+        nz = A != 0
+        self.g_rows = (2.0 * (nz.sum(axis=1) + 4) * _EPS_LD)[:, None]   # + 1 for the diagonal
+        self.g_cols = (2.0 * (nz.sum(axis=0) + 4) * _EPS_LD)[:, None]
+        self.rows, self.cols = _Rows(A), _Rows(A.T)
 
     # search: f = sigma_max^2 and its first two derivatives in omega
     def _g(self, w):
@@ -338,9 +342,10 @@ class _Evaluator:
             s_out[k], rel[k] = self._accurate_one(wk)
         return s_out, rel
 
-    def _accurate_one(self, wk: float) -> tuple[float, float]:
+    def _accurate_one(self, wk: float, want: float = 0.0) -> tuple[float, float]:
+        """One frequency; the residuals in ``longdouble``, or (when that bound exceeds ``want``)
+        exactly rounded by error-free transformations (:func:`_exact_residual`)."""
         n, ld = self.n, np.clongdouble
-        g = 2.0 * (n + 2) * _EPS_LD
         M = -self.A.astype(complex)
         M.flat[:: n + 1] += 1j * wk
         lu, piv, info = _zgetrf(M)
@@ -348,23 +353,105 @@ class _Evaluator:
             return math.nan, math.inf
         X = _zgetrs(lu, piv, self.Bc)[0]
         Z = _zgetrs(lu, piv, self.CH, trans=2)[0]
-        with np.errstate(all="ignore"):
-            if not (np.isfinite(X).all() and np.isfinite(Z).all()):
-                return math.nan, math.inf
-            Ml, Xl, Zl = M.astype(ld), X.astype(ld), Z.astype(ld)
-            r = self.B_ld - Ml @ Xl
-            s = self.CH_ld - Ml.conj().T @ Zl
-            dX = _zgetrs(lu, piv, r.astype(complex))[0]
-            G = (self.D_ld + self.C_ld @ Xl + Zl.conj().T @ r).astype(complex)
+        if not (np.isfinite(X).all() and np.isfinite(Z).all()):
+            return math.nan, math.inf
         aM, aX, aZ = np.abs(M), np.abs(X), np.abs(Z)
-        dG = (aZ.T @ (g * (self.absB + aM @ aX + np.abs(r).astype(float)))   # rounding of r, Z^H r
+        Ml, Xl, Zl = M.astype(ld), X.astype(ld), Z.astype(ld)
+        r, s = self.B_ld - Ml @ Xl, self.CH_ld - Ml.conj().T @ Zl
+        # A dot product of k nonzero complex terms errs by at most 2 (k + 3) eps |a|^T |b| (zero
+        # terms add exact zeros): per row of M for r, per column for s.
+        r_err = self.g_rows * (self.absB + aM @ aX)
+        s_err = self.g_cols * (self.absCH + aM.T @ aZ)
+        sk, rel = self._bound(lu, piv, X, Z, r, s, r_err, s_err)
+        if rel > want and math.isfinite(sk):
+            r, r_err = _exact_residual(self.B, self.rows, X, wk, +1.0)
+            s, s_err = _exact_residual(self.C.T, self.cols, Z, wk, -1.0)
+            sk, rel = self._bound(lu, piv, X, Z, r.astype(ld), s.astype(ld), r_err, s_err)
+        return sk, rel
+
+    def _bound(self, lu, piv, X, Z, r, s, r_err, s_err) -> tuple[float, float]:
+        """:math:`G = D + C \\hat X + \\hat Z^H r` and the bound of its error (see :meth:`accurate`)."""
+        ld, g = np.clongdouble, 2.0 * (self.n + 3) * _EPS_LD
+        with np.errstate(all="ignore"):
+            dX = _zgetrs(lu, piv, r.astype(complex))[0]
+            G = (self.D_ld + self.C_ld @ X.astype(ld) + Z.astype(ld).conj().T @ r).astype(complex)
+        aX, aZ = np.abs(X), np.abs(Z)
+        dG = (aZ.T @ (r_err + g * np.abs(r).astype(float))                   # r and Z^H r
               + g * (self.absC @ aX + self.absD)                              # D + C X
-              + 2.0 * ((np.abs(s).astype(float) + g * (self.absCH + aM.T @ aZ)).T @ np.abs(dX))
+              + 2.0 * ((np.abs(s).astype(float) + s_err).T @ np.abs(dX))      # second order
               + 2 * EPS * np.abs(G))                                          # to double
         sk = float(np.linalg.norm(G, 2)) if min(G.shape) > 1 else float(np.sqrt((np.abs(G) ** 2).sum()))
-        if not sk > 0:
+        if not sk > 0 or not math.isfinite(sk):
             return sk, math.inf
         return sk, float(np.sqrt((dG * dG).sum())) / sk + 8 * EPS
+
+
+_SPLIT = 134217729.0   # 2^27 + 1, Veltkamp's splitting constant
+
+
+def _split(a):
+    c = _SPLIT * a
+    hi = c - (c - a)
+    return hi, a - hi
+
+
+def _two_prod(a, b, a_split):
+    """Dekker's error-free product: ``p + e == a * b`` exactly."""
+    p = a * b
+    (ah, al), (bh, bl) = a_split, _split(b)
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _sum_exact(terms):
+    """Sum along axis 1 by a tree of error-free TwoSums (Knuth); the error terms are added at the
+    end. Returns the sum and the bound of its error beyond the final rounding (Ogita--Rump--Oishi)."""
+    total_abs = np.abs(terms).sum(axis=1)
+    err = np.zeros(terms.shape[:1] + terms.shape[2:])
+    levels = 0
+    while terms.shape[1] > 1:
+        if terms.shape[1] % 2:
+            terms = np.concatenate([terms, np.zeros_like(terms[:, :1])], axis=1)
+        x, y = terms[:, 0::2], terms[:, 1::2]
+        t = x + y
+        yy = t - x
+        err = err + ((x - (t - yy)) + (y - yy)).sum(axis=1)
+        terms, levels = t, levels + 1
+    count = float(terms.shape[1] * 2 ** levels)
+    out = terms[:, 0] + err
+    return out, EPS * np.abs(out) + 2.0 * (count + 2) * (levels + 1) * EPS * EPS * total_abs
+
+
+class _Rows:
+    """The nonzeros of a real matrix row by row (padded), with their Veltkamp splits."""
+
+    def __init__(self, A: np.ndarray):
+        nz = A != 0
+        k = max(int(nz.sum(axis=1).max()), 1)
+        order = np.argsort(~nz, axis=1, kind="stable")[:, :k]
+        self.idx = order
+        self.vals = np.take_along_axis(A, order, axis=1)[:, :, None]
+        self.split = _split(self.vals)
+
+
+def _exact_residual(base: np.ndarray, rows: _Rows, V: np.ndarray, w: float, sign: float):
+    r"""``base - M V`` for :math:`M = \pm j w I - A` (``sign`` +1: ``jwI - A``; -1: its adjoint),
+    every product exact (TwoProduct) and the sums error-free; returns it and its error bound.
+
+    Real and imaginary parts: :math:`\mathrm{Re} = b + A V_r \pm w V_i`,
+    :math:`\mathrm{Im} = A V_i \mp w V_r`.
+    """
+    parts, bounds = [], []
+    wsplit = _split(np.full((1, 1, 1), w))
+    for base_part, Vp, Vq, sgn in ((base, V.real, V.imag, sign), (None, V.imag, V.real, -sign)):
+        p, e = _two_prod(rows.vals, Vp[rows.idx], rows.split)
+        pw, ew = _two_prod(np.full((1, 1, 1), w), sgn * Vq[:, None, :], wsplit)
+        stack = [p, e, pw, ew]
+        if base_part is not None:
+            stack.append(base_part[:, None, :].astype(float))
+        total, bound = _sum_exact(np.concatenate(stack, axis=1))
+        parts.append(total)
+        bounds.append(bound)
+    return parts[0] + 1j * parts[1], np.hypot(bounds[0], bounds[1])
 
 
 def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
@@ -401,7 +488,14 @@ def _hamiltonian(A, B, C, D, gamma):
     RB = np.linalg.solve(R, B.T)          # R^{-1} B^T
     RDC = np.linalg.solve(R, D.T @ C)      # R^{-1} D^T C
     Af = A + B @ RDC
-    return np.block([[Af, B @ RB], [-C.T @ (C + D @ RDC), -Af.T]])
+    upper, lower = B @ RB, -C.T @ (C + D @ RDC)
+    # The symplectic similarity diag(t I, I / t) (t^2 a power of two, exact) scales the off-diagonal
+    # blocks by t^2 and 1 / t^2: equal norms keep the QR iteration from stalling when gamma is large.
+    nu, nl = np.abs(upper).max(), np.abs(lower).max()
+    if nu > 0 and nl > 0:
+        t2 = 2.0 ** round(0.5 * math.log2(nl / nu))
+        upper, lower = upper * t2, lower / t2
+    return np.block([[Af, upper], [lower, -Af.T]])
 
 
 def _crossing_frequencies(Hm: np.ndarray) -> np.ndarray:
@@ -426,20 +520,21 @@ def _best_local_maximum(ev: _Evaluator, starts: np.ndarray):
     return float(w[j]), float(f[j])
 
 
-def _lower_bound(ev: _Evaluator, w: float):
-    """(guaranteed lower bound, computed sigma_max, relative error bound) at ``w``."""
-    s, rel = ev._accurate_one(w) if math.isfinite(w) else (ev.sigma_d, 10 * EPS)
+def _lower_bound(ev: _Evaluator, w: float, want: float = 0.0):
+    """(guaranteed lower bound, computed sigma_max, relative error bound) at ``w``; the exact
+    residuals are used when the ``longdouble`` bound exceeds ``want``."""
+    s, rel = ev._accurate_one(w, want) if math.isfinite(w) else (ev.sigma_d, 10 * EPS)
     low = s * (1.0 - rel) if math.isfinite(s) and rel < 1.0 else 0.0
     return low, s, rel
 
 
-def _first_level(ev: _Evaluator):
+def _first_level(ev: _Evaluator, want: float = 0.0):
     r"""Best of :math:`\bar\sigma(D)` (infinity) and the peak found by Newton from 0 and every
     modal frequency :math:`\mathrm{Im}\,\lambda_i \ge 0`, :math:`|\lambda_i|` (real poles)."""
     lam = ev.lam
     starts = np.concatenate([[0.0], lam.imag[lam.imag > 0], np.abs(lam.real[lam.imag == 0])])
     w, _ = _best_local_maximum(ev, starts)
-    low, s, rel = _lower_bound(ev, w)
+    low, s, rel = _lower_bound(ev, w, want)
     d_low = ev.sigma_d * (1.0 - 10 * EPS)
     if d_low >= low:
         return d_low, ev.sigma_d, math.inf, 10 * EPS
@@ -452,7 +547,7 @@ def _achieved(gamma: float, low: float, rtol: float) -> float:
 
 def _hinf_stable(ev: _Evaluator, rtol: float):
     """The certified iteration; returns (value, frequency, achieved rtol, iterations, method)."""
-    low, s, w, rel = _first_level(ev)
+    low, s, w, rel = _first_level(ev, 0.2 * rtol)
     if low <= 0.0:
         return 0.0, w, rtol, 0, "trivial"
     for it in range(1, _MAX_ITERATIONS + 1):
@@ -467,7 +562,7 @@ def _hinf_stable(ev: _Evaluator, rtol: float):
             # Newton from every candidate and midpoint climbed back to the peak already evaluated,
             # which is below the level: no interval where sigma_max > gamma (Notes of hinf_norm).
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
-        low2, s2, rel2 = _lower_bound(ev, w2)
+        low2, s2, rel2 = _lower_bound(ev, w2, 0.2 * rtol)
         if s2 > gamma:                       # sigma_max above the level: raise it and repeat
             low, s, w, rel = low2, s2, w2, rel2
             continue

@@ -1,0 +1,137 @@
+"""Exact H-infinity norm: proofs_check.hinf.hinf_norm against slycot AB13DD (ISSUE 14, first target).
+
+Equation numbers refer to the paper in ``../shared/paper/`` (none are used here). Four families at each
+order ``n``: random stable systems (1 x 1 and 4 x 4) and lightly damped mass--spring chains (1 x 1 and
+4 x 4, random masses and springs in ``[0.5, 2]``, light Rayleigh damping). For every system the three
+timings are taken side by side in the same loop (medians over ``repeats``): ``hinf_norm`` with its
+certified bracket, AB13DD (``tol = 1e-10``), and one dense eigenvalue computation of the ``2n x 2n``
+Hamiltonian (``numpy.linalg.eigvals``), the floor of any Hamiltonian method. Run with one BLAS thread.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+FAMILIES = ("random 1x1", "random 4x4", "chain 1x1", "chain 4x4")
+
+
+def random_system(n: int, seed: int, io: int) -> tuple[np.ndarray, ...]:
+    """Gaussian ``A`` shifted so that ``max Re lambda = -(0.1 + U(0, 1))``; ``io`` inputs and outputs."""
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((n, n))
+    A -= (np.linalg.eigvals(A).real.max() + 0.1 + rng.uniform()) * np.eye(n)
+    return A, rng.standard_normal((n, io)), rng.standard_normal((io, n)), np.zeros((io, io))
+
+
+def chain_system(n: int, seed: int, io: int) -> tuple[np.ndarray, ...]:
+    """``q = n / 2`` masses in a chain tied to a wall; damping ``c K`` with ``c`` log-uniform in
+    ``[1e-4, 1e-2]`` (modal damping ``c w / 2``); forces at and positions of ``io`` spread masses."""
+    rng = np.random.default_rng(seed)
+    q = n // 2
+    k = rng.uniform(0.5, 2.0, q)
+    K = np.diag(k + np.append(k[1:], 0.0)) - np.diag(k[1:], 1) - np.diag(k[1:], -1)
+    minv = 1.0 / rng.uniform(0.5, 2.0, q)
+    c = 10 ** rng.uniform(-4, -2)
+    A = np.block([[np.zeros((q, q)), np.eye(q)], [-minv[:, None] * K, -c * minv[:, None] * K]])
+    at = np.unique(np.linspace(0, q - 1, io).round().astype(int))
+    B = np.zeros((n, at.size))
+    B[q + at, np.arange(at.size)] = minv[at]
+    C = np.zeros((at.size, n))
+    C[np.arange(at.size), at[::-1]] = 1.0
+    return A, B, C, np.zeros((at.size, at.size))
+
+
+def system(family: str, n: int, seed: int) -> tuple[np.ndarray, ...]:
+    kind, io = family.split()
+    make = random_system if kind == "random" else chain_system
+    return make(n, seed, int(io.split("x")[0]))
+
+
+def ab13dd(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> float:
+    import slycot
+
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    gpeak, _ = slycot.ab13dd("C", "I", "N", "Z", n, m, p, A, np.eye(n), B, C, D, tol=1e-10)
+    return float(gpeak)
+
+
+def _hamiltonian_eig(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> Callable[[], Any]:
+    Hm = np.block([[A, B @ B.T], [-C.T @ C, -A.T]])
+    return lambda: np.linalg.eigvals(Hm)
+
+
+def _median(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def one_case(family: str, n: int, seed: int, repeats: int = 3) -> dict[str, Any]:
+    from proofs_check.hinf import hinf_norm
+
+    A, B, C, D = system(family, n, seed)
+    record: dict[str, Any] = {"family": family, "n": n, "seed": seed}
+    try:
+        t_ours, h = _median(lambda: hinf_norm(A, B, C, D), repeats)
+    except Exception as exc:  # noqa: BLE001 - a crash is a failure of the run, recorded
+        return {**record, "failure": f"hinf_norm raised {exc!r}"}
+    t_ref, ref = _median(lambda: ab13dd(A, B, C, D), repeats)
+    t_eig, _ = _median(_hamiltonian_eig(A, B, C), repeats)
+    rel = abs(h.value - ref) / max(abs(ref), 1e-300)
+    failure = None
+    if h.stability != "stable" or not np.isfinite(h.value):
+        failure = f"stability {h.stability}"
+    elif h.rtol > 1e-9 * (1 + 1e-6):
+        failure = f"bracket {h.rtol:.2g} wider than 1e-9"
+    elif rel > 1e-9 and not (h.value <= ref <= h.value * (1 + h.rtol)) and ref < h.value:
+        failure = f"disagrees with AB13DD by {rel:.2g} (AB13DD below the certified lower bound)"
+    return {**record, "ours": h.value, "rtol": h.rtol, "ab13dd": ref, "rel_diff": rel,
+            "ours_s": t_ours, "ab13dd_s": t_ref, "eig_s": t_eig, "iterations": h.iterations,
+            "method": h.method, "failure": failure}
+
+
+def suite(sizes: tuple[int, ...] = (10, 20, 40, 60, 100), per_row: int = 25,
+          repeats: int = 3) -> dict[str, Any]:
+    """Every family at every size, ``per_row`` seeds each (500 systems by default)."""
+    records = [one_case(f, n, s, repeats) for n in sizes for f in FAMILIES for s in range(per_row)]
+    return {"records": records, "rows": summarize(records)}
+
+
+def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Median times and ratios per (family, n); failures and the worst agreement."""
+    rows = []
+    keys = sorted({(r["n"], r["family"]) for r in records}, key=lambda k: (k[0], FAMILIES.index(k[1])))
+    for n, family in keys:
+        group = [r for r in records if r["n"] == n and r["family"] == family]
+        ok = [r for r in group if "ours_s" in r]
+        med = statistics.median
+        rows.append({"n": n, "family": family, "systems": len(group),
+                     "failures": sum(r.get("failure") is not None for r in group),
+                     "ours_ms": 1e3 * med(r["ours_s"] for r in ok),
+                     "ab13dd_ms": 1e3 * med(r["ab13dd_s"] for r in ok),
+                     "eig_ms": 1e3 * med(r["eig_s"] for r in ok),
+                     "ratio_ab13dd": med(r["ours_s"] / r["ab13dd_s"] for r in ok),
+                     "ratio_eig": med(r["ours_s"] / r["eig_s"] for r in ok),
+                     "worst_rel_diff": max(r["rel_diff"] for r in ok),
+                     "worst_rtol": max(r["rtol"] for r in ok),
+                     "max_iterations": max(r["iterations"] for r in ok)})
+    return rows
+
+
+if __name__ == "__main__":  # quick look: python benchmarks/hinf_suite.py [per_row]
+    import sys
+
+    out = suite(per_row=int(sys.argv[1]) if len(sys.argv) > 1 else 5)
+    for row in out["rows"]:
+        print("  ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
+    for r in out["records"]:
+        if r.get("failure"):
+            print("FAIL", r["family"], r["n"], r["seed"], r["failure"])
