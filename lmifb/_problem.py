@@ -74,6 +74,37 @@ def riccati_scaling(vertices: tuple[PlantVertex, ...]) -> np.ndarray | None:
     return np.clip(t, 1e-8, 1e8)
 
 
+def riccati_transform(vertices: tuple[PlantVertex, ...], alpha: float) -> np.ndarray | None:
+    """Full congruence ``T`` (``x = T x_hat``) in which a decay-rate certificate is ``X_hat = I``.
+
+    ``P`` is the stabilizing solution of the Riccati equation of the *shifted* mean vertex,
+    ``(A + a I)' P + P (A + a I) - P B B' P + Q = 0`` (``a = alpha`` plus a small fraction of
+    ``||A||``, ``Q`` a small multiple of the identity, in balanced coordinates): with ``K = B'P`` the
+    pair ``(X, M) = (P^-1, K P^-1)`` satisfies LMI (14) strictly at that vertex. Nearly uncontrollable
+    modes (velocity feedback with a small ``det(A)``, Theorem 4) need a Lyapunov matrix with a
+    condition number of ``1e10`` and more; in the coordinates ``T = V sqrt(L)`` (``P^-1 = V L V'``)
+    the solver starts from a well-centred point instead. ``None`` if the Riccati equation fails."""
+    t = state_scaling(vertices)
+    scaled = [scale_vertex(v, t) for v in vertices]
+    A = sum(v.A for v in scaled) / len(scaled)
+    B = sum(v.B for v in scaled) / len(scaled)
+    n = A.shape[0]
+    norm_a = max(float(np.linalg.norm(A, 2)), 1e-300)
+    shift = float(alpha or 0.0) + 1e-3 * norm_a
+    Bn = B / max(float(np.linalg.norm(B, 2)), 1e-300) * np.sqrt(norm_a)
+    try:
+        P = scipy.linalg.solve_continuous_are(A + shift * np.eye(n), Bn, 1e-3 * norm_a * np.eye(n),
+                                              np.eye(B.shape[1]))
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    lam, V = np.linalg.eigh(0.5 * (P + P.T))
+    if not np.all(np.isfinite(lam)) or lam[0] <= 0:
+        return None
+    T = V / np.sqrt(lam)[None, :]                          # T T' = P^-1
+    T = T / np.exp(np.mean(np.log(np.abs(np.linalg.eigvals(T)))))   # |det T| = 1
+    return t[:, None] * T
+
+
 def scale_vertex(v: PlantVertex, t: np.ndarray, xi: float = 1.0) -> PlantVertex:
     """``A_hat = T^-1 A T``, ``B_hat = T^-1 B``, ``H_hat = T^-1 H / sqrt(xi)``, ``C_hat = C T sqrt(xi)``.
 
@@ -82,6 +113,15 @@ def scale_vertex(v: PlantVertex, t: np.ndarray, xi: float = 1.0) -> PlantVertex:
     r = np.sqrt(xi)
     return PlantVertex(A=v.A * t[None, :] / t[:, None], B=v.B / t[:, None], H=v.H / t[:, None] / r,
                        C=v.C * t[None, :] * r, D=v.D * r, G=v.G)
+
+
+def transform_vertex(v: PlantVertex, T: np.ndarray, xi: float = 1.0) -> PlantVertex:
+    """:func:`scale_vertex` for a full ``T``: ``A_hat = T^-1 A T``, ``B_hat = T^-1 B``, ... With
+    ``X = xi T X_hat T'`` and ``M = xi M_hat T'`` every LMI is a congruence of the original one."""
+    r = np.sqrt(xi)
+    solve = np.linalg.solve
+    return PlantVertex(A=solve(T, v.A @ T), B=solve(T, v.B), H=solve(T, v.H) / r, C=v.C @ T * r,
+                       D=v.D * r, G=v.G)
 
 
 def output_scaling(vertices: tuple[PlantVertex, ...], t: np.ndarray) -> float:
@@ -104,6 +144,7 @@ class RawSolution:
     solve_time_s: float
     setup_time_s: float
     solver: str
+    K: np.ndarray | None = None     # gain computed in the solver's coordinates (full transforms)
 
 
 def _sym(L: Any) -> Any:
@@ -115,16 +156,23 @@ class LmiProblem:
 
     def __init__(self, vertices: tuple[PlantVertex, ...], objective: Objective, families: list[str],
                  epsilon: float = 1e-6, scaling: bool = True, t: np.ndarray | None = None,
-                 xi_factor: float = 1.0) -> None:
+                 xi_factor: float = 1.0, transform: np.ndarray | None = None) -> None:
         import cvxpy as cp
 
         t0 = time.perf_counter()
-        if t is not None:
+        self.T = None if transform is None else np.asarray(transform, dtype=float)
+        if self.T is not None:
+            self.t = np.sqrt(np.sum(self.T ** 2, axis=1))     # reported scale of each state
+        elif t is not None:
             self.t = np.asarray(t, dtype=float)
         else:
             self.t = state_scaling(vertices) if scaling else np.ones(vertices[0].A.shape[0])
         self.xi = (output_scaling(vertices, self.t) * xi_factor) if scaling and "hinf" in families else 1.0
-        scaled = tuple(scale_vertex(v, self.t, self.xi) for v in vertices)
+        if self.T is not None:
+            scaled = tuple(transform_vertex(v, self.T, self.xi) for v in vertices)
+        else:
+            scaled = tuple(scale_vertex(v, self.t, self.xi) for v in vertices)
+        self.scaled_vertices = scaled
         self.s = max(1.0, max(np.linalg.norm(v.A, 2) for v in scaled))
         self.objective, self.families, self.epsilon = objective, list(families), epsilon
         n, m = scaled[0].B.shape
@@ -145,29 +193,39 @@ class LmiProblem:
         self.centre: Any = None
         self.build_time_s = time.perf_counter() - t0
 
+    def _weight(self) -> np.ndarray:
+        """Margin shape ``W`` of the state blocks (``I``: the margin is stated in the solver's
+        coordinates; the self-check and the certificate judge it in the original ones)."""
+        return np.eye(self.X.shape[0])
+
     def _base(self, cp: Any) -> list[Any]:
-        n = self.X.shape[0]
         homogeneous = self.objective is not Objective.HINF
-        return [self.X >> (np.eye(n) if homogeneous else self.epsilon * np.eye(n))]
+        W = self._weight()
+        return [self.X >> (W if homogeneous else self.epsilon * W)]
 
     def _lmis(self, scaled: tuple[PlantVertex, ...], cp: Any) -> list[tuple[Any, np.ndarray]]:
         """Every LMI (symmetrized) with its required margin ``eps I``."""
         eps, s, X, M = self.epsilon, self.s, self.X, self.M
+        W = self._weight()
+        n = W.shape[0]
         out = []
         for v in scaled:
             A, B = v.A / s, v.B / s
             blocks = []
             if "hinf" in self.families:   # Eq. (12) (not divided by s: its -I block fixes the scale)
-                blocks.append(hinf_blocks(v.A, v.B, v.H, v.C, v.D, v.G, X, M, self.mu))
+                blocks.append((hinf_blocks(v.A, v.B, v.H, v.C, v.D, v.G, X, M, self.mu), 1))
             if "alpha" in self.families:  # Eqs. (14)-(16) divided by s (homogeneous)
-                blocks.append(alpha_blocks(A, B, X, M, self.alpha / s))
+                blocks.append((alpha_blocks(A, B, X, M, self.alpha / s), 1))
             if "radius" in self.families:
-                blocks.append(radius_blocks(A, B, X, M, self.radius / s))
+                blocks.append((radius_blocks(A, B, X, M, self.radius / s), 2))
             if "theta" in self.families:
-                blocks.append(theta_blocks(A, B, X, M, self.sin_t, self.cos_t))
-            for b in blocks:
+                blocks.append((theta_blocks(A, B, X, M, self.sin_t, self.cos_t), 2))
+            for b, copies in blocks:
                 L = cp.bmat(b)
-                out.append((_sym(L), eps * np.eye(L.shape[0])))
+                E = np.eye(L.shape[0])
+                for j in range(copies):                 # W on the state blocks, I elsewhere
+                    E[j * n:(j + 1) * n, j * n:(j + 1) * n] = W
+                out.append((_sym(L), eps * E))
         return out
 
     def _objective(self, cons: list[Any], cp: Any) -> Any:
@@ -248,7 +306,7 @@ class LmiProblem:
     def _margins_hold(self) -> bool:
         for L, eps_i in self._lmi_list:
             val = L.value
-            if val is None or np.linalg.eigvalsh(val)[-1] > -eps_i[0, 0]:
+            if val is None or np.linalg.eigvalsh(val + eps_i)[-1] > 0:
                 return False
         return True
 
@@ -256,13 +314,19 @@ class LmiProblem:
                   value: float | None) -> RawSolution:
         if self.X.value is None or self.M.value is None:
             return RawSolution(status, None, None, None, None, solve_time, setup, solver)
-        t = self.t
-        X = self.xi * self.X.value * np.outer(t, t)
+        Xh, Mh = 0.5 * (self.X.value + self.X.value.T), self.M.value
+        if self.T is not None:
+            T = self.T
+            X, M = self.xi * (T @ Xh @ T.T), self.xi * (Mh @ T.T)
+            K = np.linalg.solve(T.T, np.linalg.solve(Xh, Mh.T)).T    # K = K_hat T^-1, no X^-1
+        else:
+            t = self.t
+            X, M = self.xi * Xh * np.outer(t, t), self.xi * Mh * t[None, :]
+            K = None
         X = 0.5 * (X + X.T)
-        M = self.xi * self.M.value * t[None, :]
         mu = None if self.mu is None else float(self.mu.value)
         return RawSolution(status, X, M, mu, None if value is None else float(value), solve_time,
-                           setup, solver)
+                           setup, solver, K)
 
 
 def _stat_time(problem: Any) -> float:

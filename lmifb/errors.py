@@ -10,7 +10,8 @@ Hierarchy::
     ├── AssumptionError(ValueError) the plant violates an assumption of the method: kinematic structure
     │                               d' = S v + E w, controllability (PBH), det(A) != 0 for velocity
     │                               feedback (Theorem 4, Remark 3), invertible K3
-    ├── InfeasibleError             the LMIs have no solution; ``culprit`` names the likely constraint family
+    ├── InfeasibleError             the LMIs have no solution; ``culprit`` names the likely constraint family,
+    │                               ``certificate`` the dual (Farkas) certificate that proves it (plain JSON)
     └── SolverError                 the solver failed or its answer is not trustworthy (inaccurate, error,
                                     time-out); ``status`` holds the solver status
 """
@@ -39,9 +40,11 @@ class AssumptionError(LmifbError, ValueError):
 class InfeasibleError(LmifbError):
     """The LMI problem is infeasible (or reported so by the solver)."""
 
-    def __init__(self, message: str, culprit: str | None = None, status: str | None = None) -> None:
+    def __init__(self, message: str, culprit: str | None = None, status: str | None = None,
+                 certificate: dict | None = None) -> None:
         self.culprit = culprit
         self.status = status
+        self.certificate = certificate
         super().__init__(message)
 
 

@@ -19,7 +19,8 @@ from dataclasses import replace
 import numpy as np
 
 from ._controllability import check_preconditions
-from ._problem import LmiProblem, RawSolution, riccati_scaling
+from ._farkas import certificate_document, find_certificate
+from ._problem import LmiProblem, RawSolution, riccati_scaling, riccati_transform
 from .augment import augment
 from .errors import InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
@@ -46,9 +47,11 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     AssumptionError
         uncontrollable vertex, ``det(A_i) = 0`` for velocity feedback, singular ``K3``.
     InfeasibleError
-        the LMIs are infeasible; ``culprit`` names the region constraint whose removal helps.
+        the LMIs are infeasible, proved by a dual (Farkas) certificate (``exc.certificate``, checked by
+        ``proofs_check.check_infeasibility``); ``culprit`` names the region constraint whose removal helps.
     SolverError
-        the solver failed, was inaccurate, timed out, or returned a point violating the LMIs.
+        the solver failed, was inaccurate, timed out, returned a point violating the LMIs, or reported
+        infeasibility without a dual certificate.
     """
     t0 = time.perf_counter()
     check_preconditions(spec.plant, spec.feedback)
@@ -71,9 +74,11 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
             name, note = "SCS", f"fallback after CLARABEL returned '{first_status[:120]}'"
     else:
         raw = problem.solve(spec.region, name, timeout)
-    _raise_for_status(raw, spec, design_vertices, families, name)
+    _raise_for_status(raw, spec, design_vertices, families, name, getattr(problem, "t", None))
     worst = _self_check(design_vertices, families, spec.region, raw)
-    K = np.linalg.solve(raw.X, raw.M.T).T                          # K = M X^-1 (X symmetric)
+    K = raw.K if raw.K is not None else np.linalg.solve(raw.X, raw.M.T).T   # K = M X^-1
+    # the gain that is implemented must satisfy the LMIs itself (M' = K X), not only (X, M)
+    _self_check(design_vertices, families, spec.region, replace(raw, M=K @ raw.X), what="the gain K")
     K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
     report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
@@ -98,7 +103,7 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
         # also on 'infeasible': an infeasibility certificate found in badly scaled coordinates can be
         # numerical; a truly infeasible problem stays infeasible in every scaling.
         first, raw = _retry_scalings(spec, vertices, families, solver, timeout, first, raw)
-    if not scaling or raw.status != "optimal" or first.X.value is None:
+    if not scaling or raw.status != "optimal" or first.X.value is None or first.T is not None:
         return first, raw
     d = np.sqrt(np.clip(np.diag(first.X.value), 1e-12, None)) * first.t
     t = d / np.exp(np.mean(np.log(d)))
@@ -132,7 +137,24 @@ def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
             again = retry.solve(spec.region, solver, timeout, backoff=0.0)
             if again.status == "optimal":
                 return retry, again
-    return first, raw
+    return _solve_transformed(spec, vertices, families, solver, timeout, first, raw)
+
+
+def _solve_transformed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
+                       solver: str, timeout: float | None, first: LmiProblem, raw: RawSolution
+                       ) -> tuple[LmiProblem, RawSolution]:
+    """Last start: the full Riccati congruence of the alpha-shifted system (:func:`riccati_transform`).
+    A nearly uncontrollable augmented mode (velocity feedback, small ``det(A)``) needs a Lyapunov
+    matrix far too ill-conditioned for any diagonal scaling; in these coordinates it is near ``I``."""
+    T = riccati_transform(vertices, spec.region.alpha or 0.0)
+    if T is None or not np.all(np.isfinite(T)):
+        return first, raw
+    try:
+        retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True, transform=T)
+    except (ValueError, np.linalg.LinAlgError):
+        return first, raw
+    again = retry.solve(spec.region, solver, timeout, backoff=0.01)
+    return (retry, again) if again.status == "optimal" else (first, raw)
 
 
 def audit(spec: DesignSpec) -> Design:
@@ -147,23 +169,36 @@ def audit(spec: DesignSpec) -> Design:
 
 
 def _raise_for_status(raw: RawSolution, spec: DesignSpec, vertices: tuple[PlantVertex, ...],
-                      families: list[str], solver: str) -> None:
-    if raw.status in _INFEASIBLE:
-        culprit = _diagnose(spec, vertices, families, solver)
-        hint = f"; removing '{culprit}' makes it feasible" if culprit else ""
-        raise InfeasibleError(f"the LMIs of Theorems 1-2 are infeasible ({solver}: {raw.status}) for "
-                              f"region {spec.region.to_json()}{hint}", culprit=culprit, status=raw.status)
-    if raw.status != "optimal" or raw.X is None:
-        detail = raw.status
-        if raw.status.startswith("solver_error") and any(f in families for f in ("alpha", "radius", "theta")):
+                      families: list[str], solver: str, scaling: np.ndarray | None = None) -> None:
+    """Infeasible only with a proof: a dual (Farkas) certificate of the homogeneous system
+    (:mod:`lmifb._farkas`), attached to the :class:`InfeasibleError`. A solver's 'infeasible' without
+    one, 'infeasible_inaccurate', a numerical failure, or "without X it solves" are
+    :class:`SolverError` (inconclusive)."""
+    if raw.status == "optimal" and raw.X is not None:
+        return
+    if raw.status in _INFEASIBLE or raw.status.startswith("solver_error"):
+        certificate = find_certificate(vertices, families, spec.region, scaling, solver="CLARABEL")
+        if certificate is not None:
             culprit = _diagnose(spec, vertices, families, solver)
-            if culprit:
-                raise InfeasibleError(f"{solver} failed ({raw.status}); without '{culprit}' the problem "
-                                      f"solves, so the region is most likely infeasible "
-                                      f"(numerical failure, not an infeasibility certificate)",
-                                      culprit=culprit, status=raw.status)
-        raise SolverError(f"{solver} did not return a usable optimum (status: {detail}); the design is "
-                          f"inconclusive, not certified", status=raw.status)
+            hint = f"; removing '{culprit}' makes it feasible" if culprit else ""
+            doc = certificate_document(certificate, spec.plant.vertices, spec.feedback.value,
+                                       spec.objective.value, spec.region)
+            raise InfeasibleError(f"the LMIs of Theorems 1-2 are infeasible ({solver}: {raw.status}; "
+                                  f"dual certificate over {', '.join(certificate['families'])}) for "
+                                  f"region {spec.region.to_json()}{hint}", culprit=culprit,
+                                  status=raw.status, certificate=doc)
+    if raw.status in _INFEASIBLE:
+        raise SolverError(f"the solver reported infeasibility ({solver}: {raw.status}) but no dual "
+                          f"certificate was found; the design is inconclusive (not proved infeasible) for "
+                          f"region {spec.region.to_json()}", status=raw.status)
+    detail = raw.status
+    if raw.status.startswith("solver_error") and any(f in families for f in ("alpha", "radius", "theta")):
+        culprit = _diagnose(spec, vertices, families, solver)
+        if culprit:
+            detail += (f"; without '{culprit}' the problem solves (a hint, not an infeasibility "
+                       "certificate)")
+    raise SolverError(f"{solver} did not return a usable optimum (status: {detail}); the design is "
+                      f"inconclusive, not certified", status=raw.status)
 
 
 def _diagnose(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
@@ -212,7 +247,7 @@ def jacobi_scaled(L: np.ndarray) -> np.ndarray:
 
 
 def _self_check(vertices: tuple[PlantVertex, ...], families: list[str], region: Region,
-                raw: RawSolution) -> float:
+                raw: RawSolution, what: str = "") -> float:
     """Largest relative eigenvalue over all (Jacobi-scaled) LMIs; raise SolverError if any LMI is not
     negative definite. The solver's 'optimal' is a claim; this is the first check of it."""
     worst = -np.inf
@@ -226,8 +261,9 @@ def _self_check(vertices: tuple[PlantVertex, ...], families: list[str], region: 
             top = np.linalg.eigvalsh(S)[-1] / max(np.linalg.norm(S, 2), 1e-300)
             worst = max(worst, top)
             if top >= 0:
+                via = f" with {what} (M = K X)" if what else ""
                 raise SolverError(f"solver returned '{raw.status}' but LMI '{fam}' at vertex {i + 1} is "
-                                  f"violated (relative max eigenvalue {top:.3g}); not certified",
+                                  f"violated{via} (relative max eigenvalue {top:.3g}); not certified",
                                   status=raw.status)
     return float(worst)
 

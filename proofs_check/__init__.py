@@ -8,6 +8,7 @@ from ._check import Certificate, Check, Status, Verdict
 from ._data import ResultData, ResultFormatError, parse_result
 from .augment import closed_loop
 from .hinf import HinfNorm, hinf_norm
+from .infeasibility import check_infeasibility
 from .verify import verify, verify_file
 
 __all__ = [
@@ -18,6 +19,7 @@ __all__ = [
     "ResultFormatError",
     "Status",
     "Verdict",
+    "check_infeasibility",
     "closed_loop",
     "hinf_norm",
     "parse_result",

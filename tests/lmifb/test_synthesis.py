@@ -155,7 +155,7 @@ def test_infeasible_region_names_its_culprit(region: dict, culprit: str | None) 
     spec = load_design(doc)                     # alpha < radius: the region is not empty
     hint = f"; removing '{culprit}' makes it feasible" if culprit else ""
     with pytest.raises(InfeasibleError, match=r"the LMIs of Theorems 1-2 are infeasible \(CLARABEL: "
-                                              rf"infeasible\) for region .*{hint}") as info:
+                                              rf"infeasible; dual certificate over .*\) for region .*{hint}") as info:
         lmifb.synthesize(spec)
     assert info.value.culprit == culprit
     assert info.value.status == "infeasible"
