@@ -32,12 +32,14 @@ import scipy.linalg
 from ._check import Check
 
 _zgetrf, _zgetrs = scipy.linalg.lapack.zgetrf, scipy.linalg.lapack.zgetrs
+_dgebal = scipy.linalg.lapack.dgebal
 
 EPS = float(np.finfo(float).eps)
 _EPS_LD = float(np.finfo(np.longdouble).eps)   # 2^-63 on x86 (80-bit), EPS where longdouble is double
 _IMAG_AXIS_RTOL = 1e-6   # loose on purpose: a false candidate only costs one more Newton start
 _MAX_ITERATIONS = 30
 _NEWTON_STEPS = 12
+_NEWTON_STARTS = 4       # first level: Newton from the 4 best of 0 and the modal frequencies
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _GRID_SLACK = 100.0      # hinf-grid compares against the level (1 + 100 rtol) * value
 _MODAL_KAPPA_MAX = 1e8   # above this eigenvector condition the modal form is not used for Newton
@@ -81,7 +83,7 @@ def _balance(A, B, C):
     """Exact power-of-two diagonal similarity that balances ``A`` (LAPACK ``gebal``, no permutation)."""
     if A.shape[0] == 0:
         return A, B, C
-    _, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    s = _dgebal(A, scale=1, permute=0)[3]
     return A * s[None, :] / s[:, None], B / s[:, None], C * s[None, :]
 
 
@@ -263,9 +265,6 @@ class _Evaluator:
         if self.modal_ok:    # residues c_i b_i^T of G(s) = D + sum_i c_i b_i^T / (s - lambda_i)
             L, Rm = C @ modal.V, modal.W @ B
             self.res = (L.T[:, :, None] * Rm[:, None, :]).reshape(self.n, -1)
-        self.normA = float(np.linalg.norm(A))
-        self.normB, self.normC = float(np.linalg.norm(B)), float(np.linalg.norm(C))
-        self.normD = float(np.linalg.norm(D))
         self.sigma_d = float(np.linalg.norm(D, 2)) if D.size else 0.0
         self.vector = min(B.shape[1], C.shape[0]) == 1
         self.CH = np.asfortranarray(C.T.astype(complex))
@@ -277,7 +276,33 @@ class _Evaluator:
         nz = A != 0
         self.g_rows = (2.0 * (nz.sum(axis=1) + 4) * _EPS_LD)[:, None]   # + 1 for the diagonal
         self.g_cols = (2.0 * (nz.sum(axis=0) + 4) * _EPS_LD)[:, None]
-        self.rows, self.cols = _Rows(A), _Rows(A.T)
+        self._rows: tuple[_Rows, _Rows] | None = None
+
+    @property
+    def rows(self) -> _Rows:
+        return self._row_split()[0]
+
+    @property
+    def cols(self) -> _Rows:
+        return self._row_split()[1]
+
+    def _row_split(self) -> tuple[_Rows, _Rows]:
+        if self._rows is None:      # only the exact residuals need it
+            self._rows = (_Rows(self.A), _Rows(self.A.T))
+        return self._rows
+
+    def f_values(self, w):
+        """:math:`\\bar\\sigma^2` only (the screening of the starts)."""
+        if self.modal_ok:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = 1.0 / (1j * w[:, None] - self.lam[None, :])
+            G = self.D.reshape(1, -1) + r @ self.res
+            if self.vector:
+                return np.sum(G.real ** 2 + G.imag ** 2, axis=1)
+            G = G.reshape((w.size,) + self.D.shape)
+        else:
+            G = self._g(w)[0]
+        return np.linalg.norm(G, 2, axis=(1, 2)) ** 2
 
     # search: f = sigma_max^2 and its first two derivatives in omega
     def _g(self, w):
@@ -484,11 +509,14 @@ def _hamiltonian(A, B, C, D, gamma):
     """:math:`\\mathcal{H}(\\gamma)` whose imaginary eigenvalues :math:`j\\omega` are the frequencies
     where :math:`\\gamma` is a singular value of :math:`G(j\\omega)` (requires
     :math:`\\gamma > \\sigma_{\\max}(D)`); zeros of :math:`\\gamma^2 I - G^\\sim G`."""
-    R = gamma**2 * np.eye(B.shape[1]) - D.T @ D
-    RB = np.linalg.solve(R, B.T)          # R^{-1} B^T
-    RDC = np.linalg.solve(R, D.T @ C)      # R^{-1} D^T C
-    Af = A + B @ RDC
-    upper, lower = B @ RB, -C.T @ (C + D @ RDC)
+    if not D.any():
+        Af, upper, lower = A, (B @ B.T) / gamma**2, -(C.T @ C)
+    else:
+        R = gamma**2 * np.eye(B.shape[1]) - D.T @ D
+        RB = np.linalg.solve(R, B.T)          # R^{-1} B^T
+        RDC = np.linalg.solve(R, D.T @ C)      # R^{-1} D^T C
+        Af = A + B @ RDC
+        upper, lower = B @ RB, -C.T @ (C + D @ RDC)
     # The symplectic similarity diag(t I, I / t) (t^2 a power of two, exact) scales the off-diagonal
     # blocks by t^2 and 1 / t^2: equal norms keep the QR iteration from stalling when gamma is large.
     nu, nl = np.abs(upper).max(), np.abs(lower).max()
@@ -533,6 +561,9 @@ def _first_level(ev: _Evaluator, want: float = 0.0):
     modal frequency :math:`\mathrm{Im}\,\lambda_i \ge 0`, :math:`|\lambda_i|` (real poles)."""
     lam = ev.lam
     starts = np.concatenate([[0.0], lam.imag[lam.imag > 0], np.abs(lam.real[lam.imag == 0])])
+    if starts.size > _NEWTON_STARTS:    # Newton from the most promising only (the level test checks)
+        f = ev.f_values(starts)
+        starts = starts[np.argsort(np.where(np.isfinite(f), f, -np.inf))[::-1][:_NEWTON_STARTS]]
     w, _ = _best_local_maximum(ev, starts)
     low, s, rel = _lower_bound(ev, w, want)
     d_low = ev.sigma_d * (1.0 - 10 * EPS)
@@ -555,6 +586,11 @@ def _hinf_stable(ev: _Evaluator, rtol: float):
         gamma = max((1.0 + rtol) * low, s * (1.0 + rel) * (1.0 + 0.5 * rtol))
         cand = _crossing_frequencies(_hamiltonian(ev.A, ev.B, ev.C, ev.D, gamma))
         if cand.size == 0:
+            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        if math.isfinite(w) and np.all(np.abs(cand - w) <= 0.5 * _search_scale(ev, np.array([w]))):
+            # Only the pair of eigenvalues that the peak at w puts next to the axis (the level is
+            # within rtol of it): every crossing would lie within half a resonance width of the peak,
+            # where sigma_max <= s < gamma (Newton converged there), so no interval exceeds gamma.
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
         cand = np.concatenate([[0.0], np.sort(cand)])
         w2, _ = _best_local_maximum(ev, np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])]))
