@@ -9,6 +9,7 @@ README's table are this table in words.
 from __future__ import annotations
 
 import enum
+import json
 
 from lmifb.errors import AssumptionError, DesignFileError, InfeasibleError, LmifbError
 
@@ -51,18 +52,43 @@ def outcome_of(exc: BaseException) -> Outcome:
     """The outcome of a command that stopped with ``exc``.
 
     Refused input (the design file, the plant's assumptions) is ``BAD_INPUT``; infeasible LMIs are a
-    proof that nothing can be certified (``NOT_CERTIFIED``); a solver failure, a time-out or any other
-    lmifb error leaves the question open (``INCONCLUSIVE``) -- never ``CERTIFIED``.
+    proof that nothing can be certified (``NOT_CERTIFIED``) only when proofs_check verifies their dual
+    certificate (:func:`proved_infeasible`); an unproved infeasibility, a solver failure, a time-out or
+    any other lmifb error leaves the question open (``INCONCLUSIVE``) -- never ``CERTIFIED``.
     """
     if isinstance(exc, (DesignFileError, AssumptionError)):
         return Outcome.BAD_INPUT
     if isinstance(exc, InfeasibleError):
-        return Outcome.NOT_CERTIFIED
+        return Outcome.NOT_CERTIFIED if proved_infeasible(exc) else Outcome.INCONCLUSIVE
     if isinstance(exc, KeyboardInterrupt):
         return Outcome.INTERRUPTED
     if isinstance(exc, (LmifbError, DeadlineExceeded)):
         return Outcome.INCONCLUSIVE
     raise TypeError(f"{type(exc).__name__} is not an outcome of lmifb; it is a bug") from exc
+
+
+def proved_infeasible(exc: InfeasibleError) -> bool:
+    """``proofs_check.check_infeasibility`` passes every check of the certificate attached to ``exc``
+    (its Farkas certificate, proved in exact arithmetic); computed once per exception."""
+    cached = getattr(exc, "_proved_by_proofs_check", None)
+    if cached is None:
+        cert = getattr(exc, "certificate", None)
+        cached = False
+        if cert:
+            import proofs_check
+
+            checks = proofs_check.check_infeasibility(json.loads(json.dumps(cert)))
+            cached = bool(checks) and all(c.status is proofs_check.Status.PASS for c in checks)
+        exc._proved_by_proofs_check = cached  # type: ignore[attr-defined]
+    return bool(cached)
+
+
+def infeasible_message(exc: InfeasibleError, source: str) -> str:
+    """The line printed for an :class:`InfeasibleError`: proved (exit 1) or not (exit 3)."""
+    if proved_infeasible(exc):
+        return f"{source}: infeasible (proved: dual certificate verified): {exc}"
+    return (f"{source}: inconclusive: the solver reported infeasibility, but no dual certificate was "
+            f"verified by proofs_check ({exc})")
 
 
 def exit_code_help() -> str:

@@ -1,0 +1,60 @@
+"""Exit 1 "infeasible" only with a dual certificate that proofs_check proves; otherwise exit 3.
+
+Equation numbers refer to the paper cited in README.md: the pendulum of Section V-A is polytopic (two
+masses) and has no common Lyapunov matrix for alpha = 10 < |s| < r = 10.5 (LMIs (14)-(15)).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from _cli_helpers import FAST, mutated, run_cli, write_design
+
+import lmifb.synthesis
+from lmifb.cli._outcomes import Outcome, outcome_of
+from lmifb.errors import InfeasibleError
+
+REGION = {"alpha": 10, "radius": 10.5}
+
+
+def test_proved_infeasibility_exits_1(tmp_path):
+    design = write_design(tmp_path, mutated("pendulum_position", region=REGION))
+    res = run_cli([design, "--out", tmp_path / "out", *FAST])
+    assert res.code == 1, res.err
+    assert "infeasible" in res.err and "dual certificate" in res.err
+    assert not (tmp_path / "out").exists()
+
+
+def _corrupting(find):
+    def corrupted(*args, **kwargs):
+        cert = find(*args, **kwargs)
+        if cert is not None:
+            cert = copy.deepcopy(cert)
+            cert["Z0"] = (-np.array(cert["Z0"])).tolist()    # no longer positive semidefinite
+            for block in cert["blocks"]:
+                block["Z"] = (-np.array(block["Z"])).tolist()
+        return cert
+    return corrupted
+
+
+def test_certificate_refused_by_proofs_check_exits_3(tmp_path, monkeypatch):
+    monkeypatch.setattr(lmifb.synthesis, "find_certificate", _corrupting(lmifb.synthesis.find_certificate))
+    design = write_design(tmp_path, mutated("pendulum_position", region=REGION))
+    res = run_cli([design, "--out", tmp_path / "out", *FAST])
+    assert res.code == 3, res.err
+    assert "proved" not in res.err
+
+
+def test_infeasible_without_certificate_exits_3(tmp_path, monkeypatch):
+    monkeypatch.setattr(lmifb.synthesis, "find_certificate", lambda *a, **k: None)
+    design = write_design(tmp_path, mutated("pendulum_position", region=REGION))
+    res = run_cli([design, "--out", tmp_path / "out", *FAST])
+    assert res.code == 3, res.err
+    assert "no dual certificate was found" in res.err
+
+
+@pytest.mark.parametrize("certificate", [None, {}, {"schema": "lmifb/infeasibility/v1"}])
+def test_unproved_infeasible_error_is_inconclusive(certificate):
+    assert outcome_of(InfeasibleError("x", certificate=certificate)) is Outcome.INCONCLUSIVE
