@@ -322,7 +322,24 @@ class _Evaluator:
         return self.D[None] + self.C @ X1, -1j * (self.C @ X2), -2.0 * (self.C @ X3)
 
     def f_derivatives(self, w):
-        G, G1, G2 = self._g(w)
+        return self._f_from(w, *self._g(w))
+
+    def direct_derivatives(self, w: float):
+        """``f, f', f''`` at one frequency from an LU of :math:`j\\omega I - A` (no modal form)."""
+        M = -self.A.astype(complex)
+        M.flat[:: self.n + 1] += 1j * w
+        lu, piv, info = _zgetrf(M)
+        if info != 0:
+            return math.nan, math.nan, math.nan
+        X1 = _zgetrs(lu, piv, self.Bc)[0]
+        X2 = _zgetrs(lu, piv, X1)[0]
+        X3 = _zgetrs(lu, piv, X2)[0]
+        G = (self.D + self.C @ X1)[None]
+        f, f1, f2 = self._f_from(np.array([w]), G, (-1j * (self.C @ X2))[None],
+                                 (-2.0 * (self.C @ X3))[None])
+        return float(f[0]), float(f1[0]), float(f2[0])
+
+    def _f_from(self, w, G, G1, G2):
         if self.vector:
             g, g1, g2 = G.reshape(w.size, -1), G1.reshape(w.size, -1), G2.reshape(w.size, -1)
             f = np.sum(np.abs(g) ** 2, axis=1)
@@ -548,6 +565,24 @@ def _best_local_maximum(ev: _Evaluator, starts: np.ndarray):
     return float(w[j]), float(f[j])
 
 
+def _polish(ev: _Evaluator, w: float) -> float:
+    """A few Newton steps on sigma_max^2 with derivatives from a direct LU solve, so that the
+    returned frequency is the local maximum to the resolution of the direct evaluation (the modal
+    form that located it may be off by some ulps on a very sharp peak)."""
+    if not math.isfinite(w) or ev.n == 0:
+        return w
+    scale = float(_search_scale(ev, np.array([w]))[0])
+    for _ in range(3):
+        _, f1, f2 = ev.direct_derivatives(w)
+        if not (math.isfinite(f1) and math.isfinite(f2)) or f2 >= 0:
+            break
+        step = max(-scale, min(scale, -f1 / f2))
+        if abs(step) < 0.5 * np.spacing(w):
+            break
+        w = max(w + step, 0.0)
+    return w
+
+
 def _lower_bound(ev: _Evaluator, w: float, want: float = 0.0):
     """(guaranteed lower bound, computed sigma_max, relative error bound) at ``w``; the exact
     residuals are used when the ``longdouble`` bound exceeds ``want``."""
@@ -564,12 +599,21 @@ def _first_level(ev: _Evaluator, want: float = 0.0):
     if starts.size > _NEWTON_STARTS:    # Newton from the most promising only (the level test checks)
         f = ev.f_values(starts)
         starts = starts[np.argsort(np.where(np.isfinite(f), f, -np.inf))[::-1][:_NEWTON_STARTS]]
-    w, _ = _best_local_maximum(ev, starts)
+    w = _polish(ev, _best_local_maximum(ev, starts)[0])
     low, s, rel = _lower_bound(ev, w, want)
     d_low = ev.sigma_d * (1.0 - 10 * EPS)
     if d_low >= low:
         return d_low, ev.sigma_d, math.inf, 10 * EPS
     return low, s, w, rel
+
+
+def _between_doubles(ev: _Evaluator, w: float) -> float:
+    """Relative rise of a resonance peak of half-width ``d`` (the distance to the nearest pole)
+    within four floating-point spacings of ``w``: at most :math:`(4\\,\\mathrm{ulp}(w) / d)^2`."""
+    if not math.isfinite(w) or ev.n == 0:
+        return 0.0
+    d = float(np.abs(1j * w - ev.lam).min())
+    return float((4.0 * np.spacing(w) / d) ** 2) if d > 0 else math.inf
 
 
 def _achieved(gamma: float, low: float, rtol: float) -> float:
@@ -583,7 +627,9 @@ def _hinf_stable(ev: _Evaluator, rtol: float):
         return 0.0, w, rtol, 0, "trivial"
     for it in range(1, _MAX_ITERATIONS + 1):
         # The level must clear the computed peak by its own error bound, else the peak itself crosses.
-        gamma = max((1.0 + rtol) * low, s * (1.0 + rel) * (1.0 + 0.5 * rtol))
+        # Between two doubles near w the peak can rise by about (spacing / half-width)^2 above s.
+        gamma = max((1.0 + rtol) * low, s * (1.0 + rel) * (1.0 + _between_doubles(ev, w))
+                    * (1.0 + 0.5 * rtol))
         cand = _crossing_frequencies(_hamiltonian(ev.A, ev.B, ev.C, ev.D, gamma))
         if cand.size == 0:
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
@@ -598,6 +644,7 @@ def _hinf_stable(ev: _Evaluator, rtol: float):
             # Newton from every candidate and midpoint climbed back to the peak already evaluated,
             # which is below the level: no interval where sigma_max > gamma (Notes of hinf_norm).
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        w2 = _polish(ev, w2)
         low2, s2, rel2 = _lower_bound(ev, w2, 0.2 * rtol)
         if s2 > gamma:                       # sigma_max above the level: raise it and repeat
             low, s, w, rel = low2, s2, w2, rel2

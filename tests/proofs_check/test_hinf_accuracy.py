@@ -185,3 +185,17 @@ def test_stiff_closed_loop_against_mpmath():
     h = hinf_norm(A, B, C, D)
     assert_bracket(h, ref, 1.001e-9)
     assert h.frequency == pytest.approx(0.73063, abs=1e-4)
+
+
+@pytest.mark.parametrize("balanced", [False, True])
+@pytest.mark.parametrize("zeta", [1e-11, 1e-13, 1e-14])
+def test_peaks_narrower_than_double_resolution_widen_the_bracket_honestly(zeta, balanced):
+    """At w = 1e5 and zeta = 1e-13 the resonance is a few thousand doubles wide: sigma_max at the
+    best double can sit 1e-6 below the supremum over real w. The bracket must then say so (a wider
+    rtol), never claim 1e-9; an earlier version did."""
+    A, B, C, D = second_order(1e5, zeta, 2.5, balanced)
+    h = hinf_norm(A, B, C, D)
+    ref = closed_form_peak(A, B, C)
+    assert h.stability == "stable"
+    assert mpmath.mpf(h.value) <= ref <= mpmath.mpf(h.value) * (1 + mpmath.mpf(h.rtol))
+    assert h.rtol < 1e-2
