@@ -12,6 +12,11 @@ Size caps (keep them: tests are budgeted on them)
 * polytopic plants: 1--3 interval parameters, ``delta`` in ``[0.05, 0.5]``, ``2**Phi`` vertices.
 * gains: entries in ``[-10, 10]``; regions: ``alpha <= 5``, ``radius <= 100``.
 * pairs for the theorem audit: ``n <= 8``, ``m <= 3``.
+* expression trees (the affinity analysis): depth ``<= 3``, 1--4 interval parameters with
+  ``min`` in ``[-1.5, 1]`` and width in ``[1e-3, 1.5]``, constants in ``[-2, 2]``; denominators are
+  ``c + t**2`` or ``c + cos(t)`` and ``sqrt`` arguments ``c + t**2`` with ``c >= 0.5`` (``c > 1`` for the
+  cosine), so they stay away from 0 by construction; integer exponents ``0..3``, ``exp`` of a leaf
+  or of a ``sin``/``cos``.
 
 Matrices are drawn from a seeded ``numpy.random.Generator`` (the seed and the dimensions are
 hypothesis draws), which keeps examples reproducible under the ``ci`` profile.
@@ -195,3 +200,49 @@ def adversarial_pairs():
     controllable in exact arithmetic."""
     return st.builds(lambda kind, seed: _adversarial(kind, np.random.default_rng(seed)),
                      st.sampled_from(ADVERSARIAL_FAMILIES), SEEDS)
+
+
+_LEAF_CONSTANTS = st.sampled_from(["0.5", "1", "2", "3", "-1", "-2", "pi", "0.25"])
+
+
+def _leaf(names):
+    parameter = st.sampled_from(names)
+    return st.one_of(parameter, parameter, _LEAF_CONSTANTS)     # parameters twice as likely
+
+
+def _grow(names, depth):
+    """Expression strings over ``names`` of depth ``<= depth`` (caps in the module docstring)."""
+    if depth == 0:
+        return _leaf(names)
+    sub = _grow(names, depth - 1)
+    c = st.sampled_from(["0.5", "1", "2"])
+    leaf_or_trig = st.one_of(_leaf(names), st.builds("{0}({1})".format, st.sampled_from(["sin", "cos"]), sub))
+    return st.one_of(
+        _leaf(names),
+        st.builds("({0} + {1})".format, sub, sub),
+        st.builds("({0} - {1})".format, sub, sub),
+        st.builds("({0} * {1})".format, sub, sub),
+        st.builds("(-{0})".format, sub),
+        st.builds("({0} / ({1} + ({2})**2))".format, sub, c, sub),
+        st.builds("({0} / (1.5 + cos({1})))".format, sub, sub),
+        st.builds("({0})**{1}".format, sub, st.sampled_from(["0", "1", "2", "3"])),
+        st.builds("sqrt({0} + ({1})**2)".format, c, sub),
+        st.builds("{0}({1})".format, st.sampled_from(["sin", "cos"]), sub),
+        st.builds("exp({0})".format, leaf_or_trig),
+    )
+
+
+@st.composite
+def parameter_boxes(draw, n_params=(1, 4)):
+    """``{name: (lo, hi)}`` with ``lo`` in ``[-1.5, 1]`` and ``hi - lo`` in ``[1e-3, 1.5]``."""
+    count = draw(st.integers(*n_params))
+    box = {}
+    for j in range(count):
+        lo = draw(st.floats(-1.5, 1.0, allow_nan=False))
+        box[f"p{j}"] = (lo, lo + draw(st.floats(1e-3, 1.5, allow_nan=False)))
+    return box
+
+
+def expression_trees(names, max_depth=3):
+    """Random expression strings of the design-file grammar over ``names`` (see the size caps)."""
+    return _grow(list(names), max_depth)

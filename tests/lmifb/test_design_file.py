@@ -8,6 +8,7 @@ Eq. (17)); each path below has a ``pytest.raises(..., match=...)`` test.
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -15,8 +16,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lmifb import AssumptionError, DesignFileError, Feedback, Objective, load_design
+from lmifb import AssumptionError, DesignFileError, DesignSpec, Feedback, Objective, load_design
 from lmifb.design_file import parse_json_text, read_json_file
+from lmifb.model import Scope
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 EXAMPLE_FILES = sorted(EXAMPLES.glob("*.json"))
@@ -348,3 +350,89 @@ def test_load_design_does_not_mutate_its_input() -> None:
     before = copy.deepcopy(doc)
     load_design(doc)
     assert doc == before
+
+
+# ---------------------------------------------------------------- scope, vertex limit, binding (issue 10)
+
+def test_source_sha256_is_the_hash_of_the_canonical_document(tmp_path: Path) -> None:
+    doc = _doc()
+    doc["description"] = "Ms ∈ [1.455, 2.45]"            # non-ASCII: hashed as UTF-8, not escaped
+    path = tmp_path / "design.json"
+    path.write_text(json.dumps(doc, indent=4), encoding="utf-8")      # formatting does not matter
+    canonical = json.dumps(doc, sort_keys=True, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
+    expected = hashlib.sha256(canonical).hexdigest()
+    assert load_design(path).source_sha256 == expected
+    assert load_design(doc).source_sha256 == expected
+    assert load_design(doc).to_json()["source_sha256"] == expected
+    doc["region"]["alpha"] = 7
+    assert load_design(doc).source_sha256 != expected
+
+
+def test_a_spec_built_in_python_has_no_source_hash() -> None:
+    spec = load_design(_doc())
+    assert DesignSpec(name="x", plant=spec.plant, feedback=Feedback.POSITION).source_sha256 is None
+
+
+def test_scope_and_vertex_limit_defaults() -> None:
+    spec = load_design(_doc())
+    assert spec.scope is Scope.BOX and spec.max_vertices == 256
+    assert spec.to_json()["scope"] == "box" and spec.to_json()["max_vertices"] == 256
+
+
+def test_polytope_scope_uses_the_corners_of_the_physical_box() -> None:
+    doc = _doc()
+    doc["scope"] = "polytope"
+    spec = load_design(doc)
+    assert spec.scope is Scope.POLYTOPE and spec.to_json()["scope"] == "polytope"
+    par = spec.plant.parametric
+    assert [(c.name, c.kind, c.lo, c.hi) for c in par.coordinates] == [("Ms", "parameter", 1.455, 2.45)]
+    assert [v.B[2, 0] for v in spec.plant.vertices] == [1 / 1.455, 1 / 2.45]   # min of Ms first
+
+
+def test_box_scope_vertices_are_ordered_by_the_lifted_coordinate() -> None:
+    spec = load_design(_doc())
+    (c,) = spec.plant.parametric.coordinates
+    assert c.name == "1/(Ms)"
+    assert [v.B[2, 0] for v in spec.plant.vertices] == [c.lo, c.hi]     # 1/Ms min first: Ms = 2.45
+
+
+def test_vertex_limit_from_the_file() -> None:
+    doc = _doc()
+    doc["max_vertices"] = 1
+    _refused(doc, "$.max_vertices", r"2\*\*1 = 2 vertices, above the limit max_vertices = 1; interval "
+                                    r"parameters: none; lifted coordinates: 1/\(Ms\) \(first at \$\.plant\.A\[2\]\[0\]\)")
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("max_vertices", 5000, "5000 is greater than the maximum of 4096"),
+    ("max_vertices", 0, "0 is less than the minimum of 1"),
+    ("max_vertices", 2.5, "2.5 is not of type 'integer'"),
+    ("scope", "hull", "'hull' is not one of"),
+])
+def test_scope_and_vertex_limit_schema(key: str, value: Any, message: str) -> None:
+    doc = _doc()
+    doc[key] = value
+    _refused(doc, f"$.{key}", message)
+
+
+def _vertex_doc() -> dict[str, Any]:
+    doc = _doc()
+    spec = load_design(doc)
+    doc["plant"] = {"vertices": [{k: v.tolist() for k, v in vertex.as_dict().items() if k in "ABH"}
+                                 for vertex in spec.plant.vertices], "positions": 2}
+    return doc
+
+
+def test_a_vertex_plant_has_the_polytope_scope() -> None:
+    assert load_design(_vertex_doc()).scope is Scope.POLYTOPE
+    doc = _vertex_doc()
+    doc["scope"] = "box"
+    _refused(doc, "$.scope", "'box' needs a parameter box")
+
+
+def test_design_spec_refuses_a_scope_that_is_not_the_plant_s() -> None:
+    plant = load_design(_doc()).plant
+    with pytest.raises(DesignFileError, match=r"\$\.scope: 'polytope' differs from the plant's scope 'box'"):
+        DesignSpec(name="x", plant=plant, feedback=Feedback.POSITION, scope=Scope.POLYTOPE)
+    with pytest.raises(DesignFileError, match=r"\$\.max_vertices: must be in 1\.\.4096, got 0"):
+        DesignSpec(name="x", plant=plant, feedback=Feedback.POSITION, max_vertices=0)
