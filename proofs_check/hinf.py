@@ -38,7 +38,7 @@ EPS = float(np.finfo(float).eps)
 _EPS_LD = float(np.finfo(np.longdouble).eps)   # 2^-63 on x86 (80-bit), EPS where longdouble is double
 _IMAG_AXIS_RTOL = 1e-6   # loose on purpose: a false candidate only costs one more Newton start
 _MAX_ITERATIONS = 30
-_NEWTON_STEPS = 12
+_NEWTON_STEPS = 24
 _NEWTON_STARTS = 4       # first level: Newton from the 4 best of 0 and the modal frequencies
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _GRID_SLACK = 100.0      # hinf-grid compares against the level (1 + 100 rtol) * value
@@ -496,27 +496,32 @@ def _exact_residual(base: np.ndarray, rows: _Rows, V: np.ndarray, w: float, sign
     return parts[0] + 1j * parts[1], np.hypot(bounds[0], bounds[1])
 
 
+def _newton_step(f1, f2, scale):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = np.where(f2 < 0, -f1 / f2, np.sign(f1) * scale)
+    return np.minimum(np.maximum(np.where(np.isfinite(step), step, 0.0), -scale), scale)
+
+
 def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
-    r"""Local maxima of :math:`\bar\sigma^2` from the starts ``w0`` (safeguarded Newton, steps at most
-    ``scale``; a start stops when its step is negligible or its value drops); returns the best
-    frequency seen from each start and its (search) value."""
-    best_w, best_f = w0.copy(), np.full(w0.size, -np.inf)
-    active = np.arange(w0.size)
-    w = w0
+    r"""Local maxima of :math:`\bar\sigma^2` from the starts ``w0``: Newton steps (gradient steps of
+    length ``scale`` where the function is not concave), a step that does not increase the value is
+    cut by 4 and retried; returns the best frequency seen from each start and its (search) value."""
+    f, f1, f2 = ev.f_derivatives(w0)
+    w, best_f = w0.copy(), np.where(np.isfinite(f), f, -np.inf)
+    step = _newton_step(f1, f2, scale)
+    active = np.flatnonzero(np.abs(step) > 1e-10 * scale)
     for _ in range(_NEWTON_STEPS):
-        f, f1, f2 = ev.f_derivatives(w)
-        f = np.where(np.isfinite(f), f, -np.inf)
-        up = f > best_f[active]
-        best_w[active[up]], best_f[active[up]] = w[up], f[up]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.where(f2 < 0, -f1 / f2, np.sign(f1) * scale[active])
-        step = np.minimum(np.maximum(np.where(np.isfinite(step), step, 0.0), -scale[active]),
-                          scale[active])
-        keep = up & (np.abs(step) > 1e-10 * scale[active])
-        if not keep.any():
+        if active.size == 0:
             break
-        active, w = active[keep], np.maximum(w[keep] + step[keep], 0.0)
-    return best_w, best_f
+        wn = np.maximum(w[active] + step[active], 0.0)
+        fn, f1n, f2n = ev.f_derivatives(wn)
+        up = np.isfinite(fn) & (fn > best_f[active])
+        acc, rej = active[up], active[~up]
+        w[acc], best_f[acc] = wn[up], fn[up]
+        step[acc] = _newton_step(f1n[up], f2n[up], scale[acc])
+        step[rej] *= 0.25
+        active = active[np.abs(step[active]) > 1e-10 * scale[active]]
+    return w, best_f
 
 
 # -- the Hamiltonian level test --------------------------------------------------------------------
@@ -633,13 +638,15 @@ def _hinf_stable(ev: _Evaluator, rtol: float):
         cand = _crossing_frequencies(_hamiltonian(ev.A, ev.B, ev.C, ev.D, gamma))
         if cand.size == 0:
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
-        if math.isfinite(w) and np.all(np.abs(cand - w) <= 0.5 * _search_scale(ev, np.array([w]))):
-            # Only the pair of eigenvalues that the peak at w puts next to the axis (the level is
-            # within rtol of it): every crossing would lie within half a resonance width of the peak,
-            # where sigma_max <= s < gamma (Newton converged there), so no interval exceeds gamma.
-            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
         cand = np.concatenate([[0.0], np.sort(cand)])
-        w2, _ = _best_local_maximum(ev, np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])]))
+        mids = 0.5 * (cand[:-1] + cand[1:])
+        hot = ev.f_values(mids) > gamma**2 * (1.0 - 1e-6) if mids.size else np.zeros(0, bool)
+        if not hot.any() and math.isfinite(w) and np.all(
+                np.abs(cand[1:] - w) <= 0.5 * _search_scale(ev, np.array([w]))):
+            # No midpoint between consecutive candidates reaches the level (the classical proof),
+            # and the only candidates are the pair that the peak at w puts next to the axis.
+            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        w2, _ = _best_local_maximum(ev, np.concatenate([cand, mids]))
         if math.isfinite(w) and abs(w2 - w) <= 1e-9 * max(w, 1e-300):
             # Newton from every candidate and midpoint climbed back to the peak already evaluated,
             # which is below the level: no interval where sigma_max > gamma (Notes of hinf_norm).

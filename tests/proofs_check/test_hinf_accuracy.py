@@ -17,6 +17,8 @@ import mpmath
 import numpy as np
 import pytest
 import scipy.linalg
+from hypothesis import given, settings
+from strategies import SEEDS
 
 from proofs_check.hinf import hinf_norm
 
@@ -199,3 +201,56 @@ def test_peaks_narrower_than_double_resolution_widen_the_bracket_honestly(zeta, 
     assert h.stability == "stable"
     assert mpmath.mpf(h.value) <= ref <= mpmath.mpf(h.value) * (1 + mpmath.mpf(h.rtol))
     assert h.rtol < 1e-2
+
+
+def modal_system(seed):
+    """1--3 modes, w log-uniform in [1e-2, 1e5], zeta log-uniform in [1e-7, 0.3], a random
+    orthogonal change of basis, 1--2 inputs and outputs, sometimes a feedthrough."""
+    rng = np.random.default_rng(seed)
+    q = int(rng.integers(1, 4))
+    blocks = []
+    for _ in range(q):
+        w, zeta = 10 ** rng.uniform(-2, 5), 10 ** rng.uniform(-7, np.log10(0.3))
+        blocks.append(np.array([[-zeta * w, w * np.sqrt(1 - zeta**2)],
+                                [-w * np.sqrt(1 - zeta**2), -zeta * w]]))
+    A = scipy.linalg.block_diag(*blocks)
+    Q, _ = np.linalg.qr(rng.normal(size=A.shape))
+    m, p = int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    scale = np.abs(np.diag(A)).max()                  # keep the gains of comparable size
+    B = rng.normal(size=(2 * q, m)) * np.sqrt(scale)
+    C = rng.normal(size=(p, 2 * q)) * np.sqrt(scale)
+    D = rng.normal(size=(p, m)) * rng.integers(0, 2)
+    return Q @ A @ Q.T, Q @ B, C @ Q.T, D
+
+
+@settings(max_examples=25, deadline=None)
+@given(SEEDS)
+def test_random_lightly_damped_modal_systems_against_mpmath(seed):
+    A, B, C, D = modal_system(seed)
+    zeta_min = float(np.min(-np.linalg.eigvals(A).real / np.abs(np.linalg.eigvals(A))))
+    h = hinf_norm(A, B, C, D)
+    assert_bracket(h, reference_norm(A, B, C, D), rtol_limit(max(zeta_min, 1e-7)))
+
+
+def test_feedthrough_shifts_a_sharp_peak_off_the_mode():
+    """Regression (seed 1011 of the property test): with D = -2.5 the peak of |D + R/(jw - lambda)|
+    is 6e-7 wide and 1.2e-4 off Im lambda; Newton stopped short, and the level test then certified
+    a value 4.5e-7 too low because the two near-axis eigenvalues sat next to that point."""
+    A, B, C, D = modal_system(1011)
+    assert_bracket(hinf_norm(A, B, C, D), reference_norm(A, B, C, D), 1e-9)
+
+
+@pytest.mark.parametrize("seed", [1011, 3, 17])
+def test_level_test_recovers_from_a_poor_first_level(monkeypatch, seed):
+    """The certificate must not rest on the first value: start from sigma_max at the first modal
+    frequency (off the peak) and the Hamiltonian iteration still has to close the bracket."""
+    import proofs_check.hinf as mod
+
+    def poor(ev, want=0.0):
+        w = float(np.abs(ev.lam.imag).max()) * (1 + 1e-3)
+        low, s, rel = mod._lower_bound(ev, w)
+        return low, s, w, rel
+
+    monkeypatch.setattr(mod, "_first_level", poor)
+    A, B, C, D = modal_system(seed)
+    assert_bracket(mod.hinf_norm(A, B, C, D), reference_norm(A, B, C, D), 1e-9)
