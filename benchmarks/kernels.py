@@ -1,4 +1,4 @@
-"""Benchmark tasks 3-6: DPP re-solve, exact H-infinity norm, gridded eigenvalues, exact LDL^T.
+"""Benchmark tasks 3-6: DPP re-solve, exact H-infinity norm (``hinf_suite.py``), gridded eigenvalues, exact LDL^T.
 
 Equation numbers refer to the paper cited in README.md. Every function returns plain records, each
 with its own baseline measured in the same call (medians over ``repeats``).
@@ -75,47 +75,12 @@ def dpp_sweep(n_alpha: int = 20) -> dict[str, Any]:
 
 # -- task 4 -------------------------------------------------------------------------------------
 
-def random_stable(n: int, seed: int, m: int = 2, p: int = 2) -> tuple[np.ndarray, ...]:
-    rng = np.random.default_rng(seed)
-    A = rng.standard_normal((n, n))
-    A -= (np.linalg.eigvals(A).real.max() + 0.1 + rng.uniform()) * np.eye(n)
-    return A, rng.standard_normal((n, m)), rng.standard_normal((p, n)), np.zeros((p, m))
+def hinf_cases(per_row: int = 25, repeats: int = 3) -> dict[str, Any]:
+    """Exact H-infinity norm against AB13DD and one Hamiltonian eigenvalue computation, four
+    families at n = 10 ... 100 (``per_row`` systems each, 500 by default): :mod:`hinf_suite`."""
+    import hinf_suite
 
-
-def damped_chain(q: int, damping: float = 1e-3) -> tuple[np.ndarray, ...]:
-    from chains import chain_matrices
-
-    mats = chain_matrices(np.ones(q), "end")
-    A = mats["A"].copy()
-    A[q:, q:] *= damping / 0.05   # lighter than the synthesis chains (modal damping ~ damping * w / 2)
-    return A, mats["H"], mats["C"][:1], np.zeros((1, 1))
-
-
-def ab13dd(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> float:
-    import slycot
-
-    n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    gpeak, _ = slycot.ab13dd("C", "I", "N", "Z", n, m, p, A, np.eye(n), B, C, D, tol=1e-10)
-    return float(gpeak)
-
-
-def hinf_case(label: str, system: tuple[np.ndarray, ...], repeats: int = 3) -> dict[str, Any]:
-    from proofs_check.hinf import hinf_norm
-
-    t_ours, ours = _median_time(lambda: hinf_norm(*system), repeats)
-    t_ref, ref = _median_time(lambda: ab13dd(*system), repeats)
-    rel = abs(ours.value - ref) / max(abs(ref), 1e-300)
-    return {"system": label, "n": system[0].shape[0], "ours": ours.value, "ab13dd": ref,
-            "rel_diff": rel, "ours_s": t_ours, "ab13dd_s": t_ref, "ratio": t_ours / t_ref,
-            "iterations": ours.iterations, "method": ours.method}
-
-
-def hinf_cases(sizes: tuple[int, ...] = (4, 10, 20, 50, 100), seeds: int = 3,
-               chain_q: tuple[int, ...] = (2, 5, 10, 25, 50), repeats: int = 3) -> list[dict[str, Any]]:
-    out = [hinf_case(f"random n={n} seed={s}", random_stable(n, s), repeats)
-           for n in sizes for s in range(seeds)]
-    out += [hinf_case(f"chain q={q} zeta~1e-3", damped_chain(q), repeats) for q in chain_q]
-    return out
+    return hinf_suite.suite(per_row=per_row, repeats=repeats)
 
 
 # -- task 5 -------------------------------------------------------------------------------------

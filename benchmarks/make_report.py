@@ -265,33 +265,51 @@ def dpp_resolve_section(lines: list[str], targets: list[list[Any]]) -> list[str]
 
 
 def hinf_vs_ab13dd_section(lines: list[str], targets: list[list[Any]]) -> list[str]:
-    d = (load("hinf") or {}).get("cases")
+    d = (load("hinf") or {}).get("suite")
     lines += ["## 4. Exact H-infinity norm: proofs_check.hinf.hinf_norm vs slycot AB13DD", ""]
     if not d:
         return lines + ["_no results_", ""]
-    lines += ["Random stable systems (2 inputs, 2 outputs, 3 seeds per n, spectrum shifted to "
-              "max Re = -(0.1 + U(0,1))) and chains with modal damping ~1e-3. Medians of 3 calls each; "
-              "AB13DD with tol 1e-10.", ""]
-    lines += table(["system", "n", "hinf_norm", "AB13DD", "rel. diff", "ours s", "AB13DD s", "ratio",
-                    "iterations"],
-                   [[r["system"], r["n"], r["ours"], r["ab13dd"], r["rel_diff"], r["ours_s"],
-                     r["ab13dd_s"], r["ratio"], r["iterations"]] for r in d])
-    worst = max(r["rel_diff"] for r in d)
-    slow = [r for r in d if r["ratio"] > 2]
-    out_agree = [r["system"] for r in d if r["rel_diff"] > 1e-8]
-    lines += [f"Worst relative difference {worst:.2g}" + (f"; above 1e-8: {', '.join(out_agree)}"
-                                                          if out_agree else "") + ".",
-              f"Slower than 2x AB13DD: {', '.join(r['system'] for r in slow) or 'none'}.", ""]
-    targets.append(["4: agreement 1e-8 on every system", f"worst {worst:.2g}", worst <= 1e-8])
-    targets.append(["4: within 2x of AB13DD at every n", f"worst ratio {max(r['ratio'] for r in d):.2f}",
-                    not slow])
+    rows, records = d["rows"], d["records"]
+    lines += ["`benchmarks/hinf_suite.py`: random stable systems (spectrum shifted to max Re = "
+              "-(0.1 + U(0,1))) and lightly damped mass-spring chains (masses and springs U(0.5, 2), "
+              "damping c K with c log-uniform in [1e-4, 1e-2]), SISO and 4x4, "
+              f"{rows[0]['systems']} systems per row. For each system, `hinf_norm` with its certified "
+              "bracket (requested rtol 1e-9), AB13DD (tol 1e-10) and one dense eigenvalue computation of "
+              "the 2n x 2n Hamiltonian are timed side by side (medians of 3 calls); the row shows "
+              "medians over the systems, ratios are medians of the per-system ratios. A failure is an "
+              "exception, a stability verdict other than stable, a certified bracket wider than 1e-9, or "
+              "AB13DD below our certified lower bound by more than 1e-9.", ""]
+    lines += table(["n", "family", "systems", "failures", "hinf_norm ms", "AB13DD ms", "ratio",
+                    "one Hamiltonian eig ms", "ratio to eig", "worst rel. diff", "worst rtol",
+                    "max iterations"],
+                   [[r["n"], r["family"], r["systems"], r["failures"], r["ours_ms"], r["ab13dd_ms"],
+                     r["ratio_ab13dd"], r["eig_ms"], r["ratio_eig"], r["worst_rel_diff"],
+                     r["worst_rtol"], r["max_iterations"]] for r in rows])
+    failures = [r for r in records if r.get("failure")]
+    worst = max(r["worst_rel_diff"] for r in rows)
+    by_n: dict[int, list[float]] = defaultdict(list)
+    for r in rows:
+        by_n[r["n"]].append(r["ratio_ab13dd"])
+    slow = [f"n={r['n']} {r['family']} ({r['ratio_ab13dd']:.2f}x)" for r in rows if r["ratio_ab13dd"] > 2]
+    lines += [f"{len(records)} systems, {len(failures)} failures"
+              + (": " + "; ".join(f"{r['family']} n={r['n']} seed={r['seed']}: {r['failure']}"
+                                  for r in failures[:10]) if failures else "") + ".",
+              f"Worst relative difference to AB13DD {worst:.2g}.",
+              f"Rows slower than 2x AB13DD (median): {', '.join(slow) or 'none'}.", ""]
+    targets.append(["4: zero failures", f"{len(failures)} of {len(records)}", not failures])
+    targets.append(["4: agreement 1e-9 on every system", f"worst {worst:.2g}", worst <= 1e-9])
+    targets.append(["4: median within 2x of AB13DD in every row",
+                    f"worst row {max(r['ratio_ab13dd'] for r in rows):.2f}x", not slow])
+    targets.append(["4: median within 5x one Hamiltonian eig in every row",
+                    f"worst row {max(r['ratio_eig'] for r in rows):.2f}x",
+                    all(r["ratio_eig"] <= 5 for r in rows)])
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
-    for kind, mark in (("random", "o"), ("chain", "s")):
-        p = [(r["n"], r["ratio"]) for r in d if r["system"].startswith(kind)]
-        ax.plot(*zip(*p, strict=True), mark, label=kind)
+    for family, mark in zip(sorted({r["family"] for r in rows}), "osd^", strict=False):
+        p = [(r["n"], r["ratio_ab13dd"]) for r in rows if r["family"] == family]
+        ax.plot(*zip(*p, strict=True), mark + "-", label=family)
     ax.axhline(2, color="k", ls="--", lw=0.8)
-    ax.set(xlabel="n", ylabel="time(hinf_norm) / time(AB13DD)", yscale="log", xscale="log")
+    ax.set(xlabel="n", ylabel="median time(hinf_norm) / time(AB13DD)", yscale="log", xscale="log")
     ax.legend()
     return lines + [save_fig(fig, "bench_hinf.png"), ""]
 

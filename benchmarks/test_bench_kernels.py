@@ -12,7 +12,7 @@ def test_dpp_sweep(benchmark):
 
 
 def test_hinf_vs_ab13dd(benchmark):
-    save("hinf", "cases", benchmark.pedantic(kernels.hinf_cases, rounds=1, iterations=1))
+    save("hinf", "suite", benchmark.pedantic(kernels.hinf_cases, rounds=1, iterations=1))
 
 
 @pytest.mark.parametrize("n", [5, 20, 60])
