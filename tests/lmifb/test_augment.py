@@ -32,18 +32,19 @@ def _spec(name: str):
 
 def test_pendulum_vertices_are_eq_58() -> None:
     plant = _spec("pendulum_position").plant
-    # vertex order: m = 0.09 (min) first; (58) prints B_1 = 36.3636 (m = 0.11) first
-    for v, mass in zip(plant.vertices, (0.09, 0.11), strict=True):
+    # the vertices are the ends of the lifted coordinate 1/(m l**2) (issue 10), min first: m = 0.11 first,
+    # the order in which (58) prints them (B_1 = 36.3636)
+    for v, mass in zip(plant.vertices, (0.11, 0.09), strict=True):
         np.testing.assert_allclose(v.A, [[0, 1], [-19.6, 0]], rtol=1e-15)
         np.testing.assert_allclose(v.B, [[0], [1 / (mass * 0.5**2)]], rtol=1e-15)
-    assert plant.vertices[0].B[1, 0] == pytest.approx(44.4444, abs=5e-5)
-    assert plant.vertices[1].B[1, 0] == pytest.approx(36.3636, abs=5e-5)
+    assert plant.vertices[0].B[1, 0] == pytest.approx(36.3636, abs=5e-5)
+    assert plant.vertices[1].B[1, 0] == pytest.approx(44.4444, abs=5e-5)
 
 
 @pytest.mark.parametrize("vertex", [0, 1])
 def test_pendulum_position_augmentation(vertex: int) -> None:
     spec = _spec("pendulum_position")
-    b = 1 / ((0.09, 0.11)[vertex] * 0.25)
+    b = 1 / ((0.11, 0.09)[vertex] * 0.25)           # vertex order of the coordinate 1/(m l**2)
     a = augment(spec.plant, Feedback.POSITION)[vertex]
     np.testing.assert_allclose(a.A, [[0, 1, 0], [-19.6, 0, b], [0, 0, 0]], rtol=1e-15)   # Eq. (20)
     np.testing.assert_array_equal(a.B, [[0], [0], [1]])
@@ -53,7 +54,7 @@ def test_pendulum_position_augmentation(vertex: int) -> None:
 @pytest.mark.parametrize("vertex", [0, 1])
 def test_pendulum_velocity_augmentation(vertex: int) -> None:
     spec = _spec("pendulum_velocity")
-    b = 1 / ((0.09, 0.11)[vertex] * 0.25)
+    b = 1 / ((0.11, 0.09)[vertex] * 0.25)
     a = augment(spec.plant, Feedback.VELOCITY)[vertex]
     np.testing.assert_allclose(a.A, [[0, 1, 0], [-19.6, 0, 0], [0, 0, 0]], rtol=1e-15)   # Eq. (38)
     np.testing.assert_allclose(a.B, [[0], [b], [-1]], rtol=1e-15)
@@ -67,7 +68,8 @@ def _suspension_by_hand(Ms: float) -> dict[str, np.ndarray]:
             "H": np.array([[0], [-1], [0], [bus / Mus]])}
 
 
-@pytest.mark.parametrize(("vertex", "Ms", "a20", "a22"), [(0, 1.455, -618.6, -5.2), (1, 2.45, -367.3, -3.1)])
+# vertex order of the coordinate 1/(Ms), min first: Ms = 2.45 is vertex 0 (Eq. (63) prints Ms = 1.455 first)
+@pytest.mark.parametrize(("vertex", "Ms", "a20", "a22"), [(0, 2.45, -367.3, -3.1), (1, 1.455, -618.6, -5.2)])
 def test_suspension_vertices_from_table_1(vertex: int, Ms: float, a20: float, a22: float) -> None:
     plant = _spec("quanser_suspension_position").plant
     v, hand = plant.vertices[vertex], _suspension_by_hand(Ms)
@@ -84,7 +86,7 @@ def test_suspension_vertices_from_table_1(vertex: int, Ms: float, a20: float, a2
 @pytest.mark.parametrize("vertex", [0, 1])
 def test_suspension_position_augmentation(vertex: int) -> None:
     spec = _spec("quanser_suspension_position")
-    hand = _suspension_by_hand((1.455, 2.45)[vertex])
+    hand = _suspension_by_hand((2.45, 1.455)[vertex])
     a = augment(spec.plant, Feedback.POSITION)[vertex]
     A_tp = np.zeros((5, 5))
     A_tp[:4, :4], A_tp[:4, 4:] = hand["A"], hand["B"]
@@ -99,7 +101,7 @@ def test_suspension_position_augmentation(vertex: int) -> None:
 @pytest.mark.parametrize("vertex", [0, 1])
 def test_suspension_velocity_augmentation(vertex: int) -> None:
     spec = _spec("quanser_suspension_velocity")
-    hand = _suspension_by_hand((1.455, 2.45)[vertex])
+    hand = _suspension_by_hand((2.45, 1.455)[vertex])
     a = augment(spec.plant, Feedback.VELOCITY)[vertex]
     A_tv = np.zeros((5, 5))
     A_tv[:4, :4] = hand["A"]
