@@ -120,15 +120,23 @@ def _verify(data: ResultData, X: np.ndarray, families, prefix: str = "lyapunov")
     return lmi_checks(data, Xt, matmul(Tracked.exact(data.K), Xt), prefix, "lyapunov", families)
 
 
+_CONCLUSIONS = {
+    "lyapunov.region": ("the region S(alpha, r, theta) is certified for the given K on the whole scope "
+                        "(quadratic D-stability, common Lyapunov matrix)",
+                        "only sampled (vertex/grid eigenvalues) - no common Lyapunov matrix found"),
+    "lyapunov.hinf": ("||T||_inf < gamma is certified for the given K on the whole scope (bounded real "
+                      "lemma, LMI (12) with a common X)",
+                      "only sampled (vertex/grid H-infinity norms) - no bounded-real certificate found"),
+}
+
+
 def _summary(cid: str, title: str, found: str | None, checks: list[Check], extra: dict) -> Check:
+    proved, sampled = _CONCLUSIONS[cid]
     if found is None:
-        return Check.from_margin(cid, "lyapunov", title, math.nan, 0.0, {
-            **extra, "conclusion": "only sampled (vertex/grid eigenvalues) - no common Lyapunov "
-                                   "matrix found"})
+        return Check.from_margin(cid, "lyapunov", title, math.nan, 0.0, {**extra, "conclusion": sampled})
     worst = min(checks, key=lambda c: c.margin - c.tolerance)
     return Check.from_margin(cid, "lyapunov", title, worst.margin, worst.tolerance, {
-        **extra, "candidate": found, "worst_lmi": worst.id,
-        "conclusion": "quadratic D-stability certified"})
+        **extra, "candidate": found, "worst_lmi": worst.id, "conclusion": proved})
 
 
 def check_region_audit(data: ResultData) -> list[Check]:

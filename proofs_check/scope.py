@@ -265,7 +265,7 @@ def _expression_scope(data: ResultData, params, exprs, requested: str) -> Scope:
         covered = "which contains every plant of the box (every entry is multi-affine)" if not lifted \
             else ("which does NOT contain every plant of the box (not multi-affine: "
                   + ", ".join(c.text for c in lifted[:6]) + "); the box is only sampled")
-        statement = (f"proved for every plant in the convex hull of the {len(mids)} plants at the corners "
+        statement = (f"every plant in the convex hull of the {len(mids)} plants at the corners "
                      f"of the parameter box ({_box_words(params)}; scope 'polytope' requested), {covered}")
         return Scope("polytope", statement, tuple(mids), tuple(rads), tuple(coords),
                      _param_tuple(params), (kin,))
@@ -273,7 +273,7 @@ def _expression_scope(data: ResultData, params, exprs, requested: str) -> Scope:
     how = "every entry multi-affine" if not lifted else (
         "lifted coordinates " + ", ".join(f"{c.text} in [{_fmt(c.lo)}, {_fmt(c.hi)}]" for c in lifted[:6])
         + (" ..." if len(lifted) > 6 else ""))
-    statement = (f"proved for every plant with {_box_words(params)} (the physical parameter box; "
+    statement = (f"every plant with {_box_words(params)} (the physical parameter box; "
                  f"{how}; {len(mids)} polytope vertices)")
     evidence = {"coordinates": [c.to_json() for c in coords], "n_vertices": len(mids)}
     enclosure = _check("scope.enclosure", "every plant of the physical box lies in the convex hull of "
@@ -302,7 +302,7 @@ def _vertex_scope(data: ResultData, design: Mapping[str, Any] | None) -> Scope:
                 same = same and ok
         checks.append(_check("scope.design-vertices", "stored vertices are the design's vertices",
                              same, {"n_design": len(raw), "n_stored": len(vertices)}))
-    statement = f"proved for every plant in the convex hull of the {len(vertices)} stored vertices"
+    statement = f"every plant in the convex hull of the {len(vertices)} stored vertices"
     return Scope("vertices", statement, vertices, None, (), (), tuple(checks))
 
 
@@ -359,7 +359,7 @@ def derive_scope(data: ResultData, design: Mapping[str, Any] | None = None) -> S
     except (ScopeError, ExpressionError, IntervalError, KeyError, TypeError, ValueError) as exc:
         failed = _check("scope.enclosure", "the physical parameter box could be enclosed by a polytope",
                         None, {"reason": f"{type(exc).__name__}: {exc}"[:500]})
-        return Scope("box", f"nothing proved: the parameter box could not be enclosed ({exc})",
+        return Scope("box", f"the parameter box, which could not be enclosed by a polytope ({exc})",
                      data.vertices, None, (), (), tuple(extra) + (failed,))
     checks = list(extra) + list(scope.checks)
     if scope.kind != "vertices" or design is not None:

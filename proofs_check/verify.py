@@ -84,7 +84,12 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
 
 def _scope_words(data: ResultData, scope: Scope, checks: list[Check]) -> str:
     """Words on what was proved over which set (the first sentence is the scope itself)."""
-    parts = [scope.statement[0].upper() + scope.statement[1:] + "."]
+    statuses = {c.status.value for c in checks}
+    lead = ("Proved for " if statuses == {"pass"} else
+            "Claimed for " if "fail" not in statuses else "Claimed (NOT proved: a check failed) for ")
+    if "fail" not in statuses and statuses != {"pass"}:
+        lead = "Claimed (not decided: a check is inconclusive) for "
+    parts = [lead + scope.statement + "."]
     if data.X is not None:
         parts.append(
             f"How: the LMIs of Theorems 1-2 were re-evaluated at all {len(data.vertices)} vertices with "

@@ -23,6 +23,9 @@ _VERDICTS = {
                      "within its numerical tolerance: the claims are neither proved nor refuted."),
     None: ("NOT CHECKED", "This document carries no certificate: proofs_check has not examined it."),
 }
+_STORED = ("STORED CERTIFICATE — NOT RE-VERIFIED",
+           "This verdict was read from the file and was not re-derived when the report was rendered; "
+           "run `lmifb verify results.json` (or `lmifb report` without --stored) to re-check it.")
 _FEEDBACK = {
     "position": "position-only feedback (Section III, Eqs. (18)–(34))",
     "velocity": "velocity-only feedback (Section IV, Eqs. (35)–(41))",
@@ -35,6 +38,9 @@ _OBJECTIVE = {
 }
 #: Families in reading order, with a sentence for a reader who has never seen the tool.
 FAMILIES = {
+    "scope": "The set the claims are proved for, derived by the checker from the plant's expressions "
+             "(exact multi-affinity analysis, interval lifting, parameter-free kinematic rows, binding "
+             "to the design file).",
     "controllability": "(A, B) and the augmented pair are controllable at every vertex (Theorems 3, 4).",
     "theorems": "Assumptions of the theorems hold (kinematic structure d′ = S v + E w; det A ≠ 0 "
                 "for velocity feedback, Remark 3).",
@@ -81,6 +87,8 @@ def header(result: dict[str, Any]) -> dict[str, Any]:
     certificate = result.get("certificate") or {}
     verdict = certificate.get("verdict")
     words, sentence = _VERDICTS.get(verdict, _VERDICTS[None])
+    if certificate and certificate.get("reverified") is False:
+        words, sentence, verdict = _STORED[0], f"Stored verdict: {words}. {_STORED[1]}", None
     design, lmi, solver = result.get("design", {}), result.get("lmi") or {}, result.get("solver")
     versions = result.get("versions") or {}
     return {
@@ -142,16 +150,20 @@ def scope(result: dict[str, Any]) -> dict[str, Any]:
     certificate = result.get("certificate") or {}
     n_vertices = len(result.get("plant", {}).get("vertices", []))
     audit = (result.get("design") or {}).get("mode") == "audit" or not result.get("lmi")
+    enclosure = next((c for c in certificate.get("checks", []) if c.get("id") == "scope.enclosure"), None)
+    if enclosure:
+        n_vertices = (enclosure.get("evidence") or {}).get("n_vertices", n_vertices)
     if audit:
         rule = (f"Audit mode: the gain K was given and no Lyapunov matrix X was supplied. The checker "
-                f"examined K directly at the {n_vertices} vertices. Without one common X, a property "
-                f"at the vertices does not by itself extend to the polytope between them: that "
-                f"extension rests on the lyapunov checks (a common Lyapunov matrix found by the "
-                f"checker) when they pass, and otherwise only on sampled evidence.")
+                f"examined K directly at the {n_vertices} vertices of the scope's polytope. Without one "
+                f"common X, a property at the vertices does not by itself extend to the polytope "
+                f"between them: that extension rests on the lyapunov checks (a common Lyapunov matrix "
+                f"found by the checker) when they pass, and otherwise only on sampled evidence.")
     else:
-        rule = (f"The LMIs were checked at the {n_vertices} vertices of the polytope. They are affine "
-                f"in β and share one common matrix X, so they hold at every convex combination of "
-                f"the vertices: the properties hold on the whole polytope, not only at the vertices.")
+        rule = (f"The LMIs were checked at the {n_vertices} vertices of the polytope that the checker "
+                f"derived for the scope (every plant of the scope lies in its convex hull). They are "
+                f"affine in the plant matrices and share one common matrix X, so they hold on the "
+                f"whole hull, not only at the vertices.")
     sampled = ("Grid checks (a sample of the simplex, and a grid of the physical parameter box) "
                "are sampled evidence: they test finitely many points and prove nothing between them.")
     return {"text": str(certificate.get("scope") or "No scope stated (no certificate)."),
@@ -159,14 +171,18 @@ def scope(result: dict[str, Any]) -> dict[str, Any]:
 
 
 def _affinity_notes(result: dict[str, Any]) -> list[str]:
-    """Warn when physical parameters enter non-affinely (the box may leave the vertex polytope)."""
-    parametric = (result.get("plant") or {}).get("parametric") or {}
-    bad = [name for name, affine in (parametric.get("affine") or {}).items() if not affine]
-    if not bad:
+    """The lifted coordinates the checker introduced (from its own scope check, not from the design)."""
+    certificate = result.get("certificate") or {}
+    enclosure = next((c for c in certificate.get("checks", []) if c.get("id") == "scope.enclosure"), None)
+    coords = ((enclosure or {}).get("evidence") or {}).get("coordinates") or []
+    lifted = [c for c in coords if c.get("kind") == "lifted"]
+    if not lifted:
         return []
-    return [f"The matrices are not affine in {', '.join(bad)}: the physical parameter box is not "
-            f"guaranteed to lie inside the polytope of the vertices, so for those parameters the "
-            f"poles-box checks are the only (sampled) evidence about the physical plant."]
+    words = ", ".join(f"{c['expression']} ∈ [{number(c['min'])}, {number(c['max'])}]" for c in lifted[:8])
+    return [f"Entries that are not multi-affine in the physical parameters were lifted into polytope "
+            f"coordinates with rigorous interval enclosures: {words}. The polytope over these "
+            f"coordinates contains every plant of the physical box, so the proof covers the box; it "
+            f"may be conservative where an enclosure is wider than the true range."]
 
 
 def checks(certificate: dict[str, Any]) -> dict[str, Any]:

@@ -72,8 +72,13 @@ def main_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("verify", help="re-verify an existing results.json with proofs_check only")
     v.add_argument("results")
     v.add_argument("--json", action="store_true")
-    r = sub.add_parser("report", help="render report.html / report.pdf from a results.json")
+    v.add_argument("--design", metavar="DESIGN.json",
+                   help="the design file the results claim to come from: the scope is derived from "
+                        "its expressions and the stored sha256 of the design must match")
+    r = sub.add_parser("report", help="re-verify a results.json and render report.html / report.pdf")
     r.add_argument("results")
+    r.add_argument("--stored", action="store_true",
+                   help="render the stored certificate without re-verifying it (shown as such)")
     r.add_argument("--out")
     r.add_argument("--no-pdf", action="store_true")
     r.add_argument("--no-html", action="store_true")

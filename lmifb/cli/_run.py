@@ -23,7 +23,7 @@ from lmifb.pipeline import design as design_or_audit
 
 from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, outcome_of
-from ._outputs import write_file_atomically, write_output_folder
+from ._outputs import MANIFEST, write_file_atomically, write_output_folder
 from ._solvers import unavailable
 
 _DESIGN_FAILURES = (LmifbError, DeadlineExceeded)
@@ -93,11 +93,12 @@ def load_and_design(path: str, solver: str | None, timeout: float | None) -> tup
         return spec, design_or_audit(spec, solver=solver, timeout_s=timeout)
 
 
-def certify(doc: dict[str, Any]) -> dict[str, Any]:
-    """Run proofs_check on the plain document and return the certificate as JSON."""
+def certify(doc: dict[str, Any], design: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run proofs_check on the plain document (and the design file it was made from, whose own
+    expressions then define the scope) and return the certificate as JSON."""
     import proofs_check
 
-    return proofs_check.verify(json.loads(json.dumps(doc))).to_json()
+    return proofs_check.verify(json.loads(json.dumps(doc)), design=design).to_json()
 
 
 def simulate_all(doc: dict[str, Any]) -> list[dict[str, Any]] | None:
@@ -137,9 +138,13 @@ def _worst_by_family(cert: dict[str, Any]) -> dict[str, tuple[float | None, str]
 def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
             outputs: tuple[str, ...] = ("html", "pdf")) -> str:
     lines = [f"{doc['name']}: {cert['verdict'].upper()}"]
+    if cert.get("scope"):
+        lines.append(f"  scope: {cert['scope'].split('. ')[0].rstrip('.')}")
     gamma = (doc.get("lmi") or {}).get("gamma")
     if gamma is not None:
-        lines.append(f"  guaranteed H-inf cost gamma = {gamma:.6g} (Theorem 1)")
+        proved = cert["verdict"] == "certified"
+        lines.append(f"  {'guaranteed' if proved else 'claimed (NOT proved)'} H-inf cost gamma = "
+                     f"{gamma:.6g} (Theorem 1)")
     for fam, (m, cid) in sorted(_worst_by_family(cert).items()):
         lines.append(f"  {fam:<16} worst margin {m:.3g}  ({cid})" if m is not None else f"  {fam:<16} {cid}")
     for cid in cert["failed"]:
@@ -171,8 +176,16 @@ def run_verify(args: Any) -> int:
             doc["simulations"] = simulate_all(doc)
         except DesignFileError as exc:   # a scenario that does not fit the designed loop
             return _design_failed(args, exc, source)
-    doc["certificate"] = certify(doc)
+    doc["certificate"] = certify(doc, _design_document(source))
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name))
+
+
+def _design_document(source: Any) -> dict[str, Any] | None:
+    """The design file as parsed (for the checker's scope and binding), when it is a file."""
+    if not isinstance(source, (str, Path)):
+        return None
+    doc = read_json_file(source)
+    return doc if isinstance(doc, dict) else None
 
 
 def _now() -> str:
@@ -240,7 +253,8 @@ def run_reverify(args: Any) -> int:
 
     try:
         doc = _read_results(args.results)
-        cert = proofs_check.verify(doc).to_json()
+        design = read_json_file(args.design) if getattr(args, "design", None) else None
+        cert = proofs_check.verify(doc, design=design).to_json()
     except DesignFileError as exc:
         return _input_error(exc, args.results)
     except proofs_check.ResultFormatError as exc:
@@ -264,7 +278,9 @@ def run_report(args: Any) -> int:
 
     try:
         proofs_check.parse_result(doc)          # a malformed document is bad input, not a crash
-        if doc.get("certificate") is None:
+        if getattr(args, "stored", False) and doc.get("certificate") is not None:
+            doc["certificate"] = dict(doc["certificate"], reverified=False)
+        else:                                   # a verdict is rendered only after re-deriving it
             doc["certificate"] = certify(doc)
     except proofs_check.ResultFormatError as exc:
         _log(f"{args.results}: {exc}")
@@ -273,13 +289,28 @@ def run_report(args: Any) -> int:
     try:
         import reports
 
-        for name, blob in reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf).items():
-            write_file_atomically(out / name, blob)
+        rendered = reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf)
+        write_reports(out, rendered)
     except OSError as exc:
         _log(f"{out}: cannot write report: {exc.strerror or exc}")
         return exit_code(Outcome.WRITE_FAILED)
     print(f"{doc.get('name', '?')}: report written to {out}/")
     return 0
+
+
+def write_reports(out: Path, rendered: dict[str, bytes]) -> None:
+    """Add rendered reports to a folder through the one output writer: an lmifb output folder (it has
+    a manifest) is rewritten whole, so its MANIFEST.json stays true; elsewhere each file is written
+    atomically."""
+    manifest = out / MANIFEST
+    if manifest.is_file():
+        listed = json.loads(manifest.read_text(encoding="utf-8")).get("files", {})
+        files = {name: (out / name).read_bytes() for name in listed if (out / name).is_file()}
+        files.update(rendered)
+        write_output_folder(out, files)
+        return
+    for name, blob in rendered.items():
+        write_file_atomically(out / name, blob)
 
 
 def run_schema(args: Any) -> int:

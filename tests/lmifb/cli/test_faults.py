@@ -123,7 +123,7 @@ def test_timeout_is_not_swallowed_by_broad_except(tmp_path, monkeypatch):
 def test_internal_bug_is_exit_3_with_a_one_line_message(tmp_path, monkeypatch):
     import lmifb.cli._run
 
-    def buggy(doc):
+    def buggy(doc, design=None):
         raise KeyError("injected")
     monkeypatch.setattr(lmifb.cli._run, "certify", buggy)
     res, out = _run(tmp_path, "--json")
@@ -134,7 +134,7 @@ def test_internal_bug_is_exit_3_with_a_one_line_message(tmp_path, monkeypatch):
 def test_internal_bug_traceback_on_request(tmp_path, monkeypatch):
     import lmifb.cli._run
 
-    monkeypatch.setattr(lmifb.cli._run, "certify", lambda doc: 1 / 0)
+    monkeypatch.setattr(lmifb.cli._run, "certify", lambda doc, design=None: 1 / 0)
     monkeypatch.setenv("LMIFB_DEBUG", "1")
     res = run_cli([PENDULUM, "--out", tmp_path / "out", *FAST])
     assert res.code == 3 and "Traceback" in res.err and "ZeroDivisionError" in res.err

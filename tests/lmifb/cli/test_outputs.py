@@ -118,7 +118,24 @@ def test_reverify_reproduces_the_verdict(certified_folder):
     assert res.code == 0
     payload = res.json()
     assert payload["verdict"] == doc["certificate"]["verdict"] == "certified"
-    assert [c["id"] for c in payload["checks"]] == [c["id"] for c in doc["certificate"]["checks"]]
+    # without the design file there is nothing to bind to: every stored check but scope.binding
+    stored = [c["id"] for c in doc["certificate"]["checks"]]
+    assert "scope.binding" in stored
+    assert [c["id"] for c in payload["checks"]] == [c for c in stored if c != "scope.binding"]
+
+
+def test_reverify_with_the_design_binds_it(certified_folder):
+    """Issue 10.6: `lmifb verify results.json --design design.json` checks the binding."""
+    from _cli_helpers import EXAMPLES
+
+    doc = json.loads((certified_folder / "results.json").read_text())
+    res = run_cli(["verify", certified_folder / "results.json", "--json", "--design",
+                   EXAMPLES / "pendulum_position.json"], verify=False)
+    assert res.code == 0 and [c["id"] for c in res.json()["checks"]] == \
+        [c["id"] for c in doc["certificate"]["checks"]]
+    other = run_cli(["verify", certified_folder / "results.json", "--json", "--design",
+                     EXAMPLES / "pendulum_velocity.json"], verify=False)
+    assert other.code == 1 and "scope.binding" in other.json()["failed"]
 
 
 def test_reverify_console_script(certified_folder):
