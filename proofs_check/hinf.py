@@ -277,6 +277,7 @@ class _Evaluator:
         self.g_rows = (2.0 * (nz.sum(axis=1) + 4) * _EPS_LD)[:, None]   # + 1 for the diagonal
         self.g_cols = (2.0 * (nz.sum(axis=0) + 4) * _EPS_LD)[:, None]
         self._rows: tuple[_Rows, _Rows] | None = None
+        self.last_step = math.nan
 
     @property
     def rows(self) -> _Rows:
@@ -324,21 +325,6 @@ class _Evaluator:
     def f_derivatives(self, w):
         return self._f_from(w, *self._g(w))
 
-    def direct_derivatives(self, w: float):
-        """``f, f', f''`` at one frequency from an LU of :math:`j\\omega I - A` (no modal form)."""
-        M = -self.A.astype(complex)
-        M.flat[:: self.n + 1] += 1j * w
-        lu, piv, info = _zgetrf(M)
-        if info != 0:
-            return math.nan, math.nan, math.nan
-        X1 = _zgetrs(lu, piv, self.Bc)[0]
-        X2 = _zgetrs(lu, piv, X1)[0]
-        X3 = _zgetrs(lu, piv, X2)[0]
-        G = (self.D + self.C @ X1)[None]
-        f, f1, f2 = self._f_from(np.array([w]), G, (-1j * (self.C @ X2))[None],
-                                 (-2.0 * (self.C @ X3))[None])
-        return float(f[0]), float(f1[0]), float(f2[0])
-
     def _f_from(self, w, G, G1, G2):
         if self.vector:
             g, g1, g2 = G.reshape(w.size, -1), G1.reshape(w.size, -1), G2.reshape(w.size, -1)
@@ -384,9 +370,11 @@ class _Evaluator:
             s_out[k], rel[k] = self._accurate_one(wk)
         return s_out, rel
 
-    def _accurate_one(self, wk: float, want: float = 0.0) -> tuple[float, float]:
+    def _accurate_one(self, wk: float, want: float = 0.0, newton: bool = False
+                      ) -> tuple[float, float]:
         """One frequency; the residuals in ``longdouble``, or (when that bound exceeds ``want``)
-        exactly rounded by error-free transformations (:func:`_exact_residual`)."""
+        exactly rounded by error-free transformations (:func:`_exact_residual`). With ``newton``,
+        ``self.last_step`` is the Newton step on sigma_max^2 from the same LU factors."""
         n, ld = self.n, np.clongdouble
         M = -self.A.astype(complex)
         M.flat[:: n + 1] += 1j * wk
@@ -397,6 +385,12 @@ class _Evaluator:
         Z = _zgetrs(lu, piv, self.CH, trans=2)[0]
         if not (np.isfinite(X).all() and np.isfinite(Z).all()):
             return math.nan, math.inf
+        if newton:
+            X2 = _zgetrs(lu, piv, X)[0]
+            X3 = _zgetrs(lu, piv, X2)[0]
+            _, f1, f2 = self._f_from(np.array([wk]), (self.D + self.C @ X)[None],
+                                     (-1j * (self.C @ X2))[None], (-2.0 * (self.C @ X3))[None])
+            self.last_step = float(-f1[0] / f2[0]) if f2[0] < 0 else math.nan
         aM, aX, aZ = np.abs(M), np.abs(X), np.abs(Z)
         Ml, Xl, Zl = M.astype(ld), X.astype(ld), Z.astype(ld)
         r, s = self.B_ld - Ml @ Xl, self.CH_ld - Ml.conj().T @ Zl
@@ -570,22 +564,25 @@ def _best_local_maximum(ev: _Evaluator, starts: np.ndarray):
     return float(w[j]), float(f[j])
 
 
-def _polish(ev: _Evaluator, w: float) -> float:
-    """A few Newton steps on sigma_max^2 with derivatives from a direct LU solve, so that the
-    returned frequency is the local maximum to the resolution of the direct evaluation (the modal
-    form that located it may be off by some ulps on a very sharp peak)."""
+def _polished_bound(ev: _Evaluator, w: float, want: float):
+    """:func:`_lower_bound` after up to two Newton steps on sigma_max^2 with derivatives from the
+    direct LU of each evaluation, so that the frequency is the local maximum to the resolution of
+    the direct evaluation (the modal form that located it may be some ulps off on a sharp peak).
+    Returns (lower bound, sigma_max, relative error bound, frequency)."""
     if not math.isfinite(w) or ev.n == 0:
-        return w
+        return (*_lower_bound(ev, w, want), w)
     scale = float(_search_scale(ev, np.array([w]))[0])
-    for _ in range(3):
-        _, f1, f2 = ev.direct_derivatives(w)
-        if not (math.isfinite(f1) and math.isfinite(f2)) or f2 >= 0:
+    best = (-math.inf, math.nan, math.inf, w)
+    for attempt in range(3):
+        s, rel = ev._accurate_one(w, want, newton=attempt < 2)
+        low = s * (1.0 - rel) if math.isfinite(s) and rel < 1.0 else 0.0
+        if low > best[0]:
+            best = (low, s, rel, w)
+        step = ev.last_step if attempt < 2 else math.nan
+        if not math.isfinite(step) or abs(step) < 0.5 * np.spacing(w):
             break
-        step = max(-scale, min(scale, -f1 / f2))
-        if abs(step) < 0.5 * np.spacing(w):
-            break
-        w = max(w + step, 0.0)
-    return w
+        w = max(w + max(-scale, min(scale, step)), 0.0)
+    return best
 
 
 def _lower_bound(ev: _Evaluator, w: float, want: float = 0.0):
@@ -604,8 +601,7 @@ def _first_level(ev: _Evaluator, want: float = 0.0):
     if starts.size > _NEWTON_STARTS:    # Newton from the most promising only (the level test checks)
         f = ev.f_values(starts)
         starts = starts[np.argsort(np.where(np.isfinite(f), f, -np.inf))[::-1][:_NEWTON_STARTS]]
-    w = _polish(ev, _best_local_maximum(ev, starts)[0])
-    low, s, rel = _lower_bound(ev, w, want)
+    low, s, rel, w = _polished_bound(ev, _best_local_maximum(ev, starts)[0], want)
     d_low = ev.sigma_d * (1.0 - 10 * EPS)
     if d_low >= low:
         return d_low, ev.sigma_d, math.inf, 10 * EPS
@@ -651,8 +647,7 @@ def _hinf_stable(ev: _Evaluator, rtol: float):
             # Newton from every candidate and midpoint climbed back to the peak already evaluated,
             # which is below the level: no interval where sigma_max > gamma (Notes of hinf_norm).
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
-        w2 = _polish(ev, w2)
-        low2, s2, rel2 = _lower_bound(ev, w2, 0.2 * rtol)
+        low2, s2, rel2, w2 = _polished_bound(ev, w2, 0.2 * rtol)
         if s2 > gamma:                       # sigma_max above the level: raise it and repeat
             low, s, w, rel = low2, s2, w2, rel2
             continue

@@ -227,9 +227,11 @@ def modal_system(seed):
 @given(SEEDS)
 def test_random_lightly_damped_modal_systems_against_mpmath(seed):
     A, B, C, D = modal_system(seed)
-    zeta_min = float(np.min(-np.linalg.eigvals(A).real / np.abs(np.linalg.eigvals(A))))
+    # The peak of the least damped mode is known to about eps ||A|| / |Re lambda| in double precision
+    # (eps / zeta without stiffness; much more when the modes span seven decades).
+    condition = np.linalg.norm(A, 2) / np.abs(np.linalg.eigvals(A).real).min()
     h = hinf_norm(A, B, C, D)
-    assert_bracket(h, reference_norm(A, B, C, D), rtol_limit(max(zeta_min, 1e-7)))
+    assert_bracket(h, reference_norm(A, B, C, D), max(1e-9, 20 * EPS * condition))
 
 
 def test_feedthrough_shifts_a_sharp_peak_off_the_mode():
