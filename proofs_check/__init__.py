@@ -9,6 +9,7 @@ from ._data import ResultData, ResultFormatError, parse_result
 from .augment import closed_loop
 from .hinf import HinfNorm, hinf_norm
 from .infeasibility import check_infeasibility
+from .scope import Scope, canonical_sha256, derive_scope
 from .verify import verify, verify_file
 
 __all__ = [
@@ -17,10 +18,13 @@ __all__ = [
     "HinfNorm",
     "ResultData",
     "ResultFormatError",
+    "Scope",
     "Status",
     "Verdict",
+    "canonical_sha256",
     "check_infeasibility",
     "closed_loop",
+    "derive_scope",
     "hinf_norm",
     "parse_result",
     "verify",
