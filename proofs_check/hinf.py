@@ -593,7 +593,7 @@ def _lower_bound(ev: _Evaluator, w: float, want: float = 0.0):
     return low, s, rel
 
 
-def _first_level(ev: _Evaluator, want: float = 0.0):
+def _first_level(ev: _Evaluator, want: float = 0.0, hint: float = math.nan):
     r"""Best of :math:`\bar\sigma(D)` (infinity) and the peak found by Newton from 0 and every
     modal frequency :math:`\mathrm{Im}\,\lambda_i \ge 0`, :math:`|\lambda_i|` (real poles)."""
     lam = ev.lam
@@ -601,6 +601,8 @@ def _first_level(ev: _Evaluator, want: float = 0.0):
     if starts.size > _NEWTON_STARTS:    # Newton from the most promising only (the level test checks)
         f = ev.f_values(starts)
         starts = starts[np.argsort(np.where(np.isfinite(f), f, -np.inf))[::-1][:_NEWTON_STARTS]]
+    if math.isfinite(hint):
+        starts = np.append(starts, hint)
     low, s, rel, w = _polished_bound(ev, _best_local_maximum(ev, starts)[0], want)
     d_low = ev.sigma_d * (1.0 - 10 * EPS)
     if d_low >= low:
@@ -621,9 +623,9 @@ def _achieved(gamma: float, low: float, rtol: float) -> float:
     return rtol if gamma <= (1.0 + rtol) * low else gamma / low - 1.0
 
 
-def _hinf_stable(ev: _Evaluator, rtol: float):
+def _hinf_stable(ev: _Evaluator, rtol: float, hint: float = math.nan):
     """The certified iteration; returns (value, frequency, achieved rtol, iterations, method)."""
-    low, s, w, rel = _first_level(ev, 0.2 * rtol)
+    low, s, w, rel = _first_level(ev, 0.2 * rtol, hint)
     if low <= 0.0:
         return 0.0, w, rtol, 0, "trivial"
     for it in range(1, _MAX_ITERATIONS + 1):
@@ -685,23 +687,38 @@ def hinf_norm(A, B, C, D, rtol: float = 1e-9) -> HinfNorm:
 
     Notes
     -----
-    1. *Lower bound.* Safeguarded Newton on :math:`\\bar\\sigma^2(\\omega)` from 0 and every modal
-       frequency (exact derivatives from the modal form); the best local maxima are re-evaluated by a
-       direct, backward-stable solve, and the value is that :math:`\\bar\\sigma` less its first-order
-       error bound (:meth:`_Evaluator.accurate`). On lightly damped systems the peaks sit at the
-       modal frequencies, so this first value is usually already the norm.
-    2. *Upper bound.* At the level :math:`\\gamma = (1 + r)\\,\\mathrm{value}` (raised, if needed,
-       above the computed peak plus its error bound), the eigenvalues of
-       :math:`\\mathcal{H}(\\gamma)` within a loose relative distance ``1e-6 ||H||`` of the axis give
-       candidate crossings (0 is always added). Every interval where :math:`\\bar\\sigma > \\gamma`
-       has its two ends among the true crossings, so it contains the midpoint of two consecutive
-       candidates; Newton is started from every candidate and every midpoint, so a crossing whose
-       computed frequency is off (a stiff or lightly damped loop, where the eigenvalues of
-       :math:`\\mathcal{H}` lose digits) still leads to the peak. If no start climbs above
-       :math:`\\gamma`, :math:`\\|G\\|_\\infty \\le \\gamma`; otherwise the level is raised and the
-       test repeated. The residual assumption is that a true crossing is computed within the loose
-       band (an eigenvalue condition number below about :math:`10^{-6} / (n\\epsilon)`).
+    What is guaranteed, and how (``value = v``, ``rtol = r``):
+
+    1. *Lower bound* :math:`v \\le \\|G\\|_\\infty`. Newton on :math:`\\bar\\sigma^2(\\omega)` (exact
+       derivatives of the modal form) from 0 and the best modal frequencies, polished by Newton steps
+       from a direct LU of :math:`j\\omega I - A`. At the final frequency :math:`\\bar\\sigma` is
+       computed with one correction from an extended-precision residual (``longdouble``, or an
+       error-free TwoProduct/TwoSum residual when that is not enough), and :math:`v` is that value
+       less an a-posteriori bound of its error (:meth:`_Evaluator.accurate`; rigorous up to a
+       second-order term that is itself bounded with a factor 2). So :math:`v` is at most
+       :math:`\\bar\\sigma` at an actual frequency: a lower bound.
+    2. *Upper bound* :math:`\\|G\\|_\\infty \\le (1 + r)\\,v`. The level
+       :math:`\\gamma = (1 + r_0) v` is raised, if needed, above the computed peak plus its error
+       bound and above the rise of the peak between adjacent doubles (a resonance a few thousand
+       ulps wide cannot be sampled closer); :math:`r = \\gamma / v - 1`. The eigenvalues of
+       :math:`\\mathcal{H}(\\gamma)` within ``1e-6 ||H||`` of the axis are the candidate crossings
+       (with 0). Every interval where :math:`\\bar\\sigma > \\gamma` has both ends among the true
+       crossings, so it contains a midpoint of consecutive candidates (the classical argument);
+       the midpoints are evaluated, and Newton runs from every candidate and midpoint, so that a
+       crossing whose computed frequency is off (stiff or lightly damped loops, where the
+       eigenvalues of :math:`\\mathcal{H}` lose digits) still leads to the peak. If nothing reaches
+       :math:`\\gamma` the bracket is proved; otherwise the level is raised and the test repeated.
+       The residual assumption is the band: a true crossing is computed within ``1e-6 ||H||`` of
+       the axis (its eigenvalue condition number is below about :math:`10^{-6} / (n\\epsilon)`).
+    3. *When it cannot*: ``rtol`` comes back larger than requested (the evaluation error or the
+       double spacing dominates, e.g. :math:`\\zeta = 10^{-13}` at :math:`\\omega = 10^5`), ``inf``
+       with method ``hamiltonian-capped`` if the iteration did not close, and stability
+       ``undecided`` gives ``rtol = inf``. A requested 1e-9 is never reported unless it is proved.
     """
+    return _hinf_norm(A, B, C, D, rtol)
+
+
+def _hinf_norm(A, B, C, D, rtol: float, hint: float = math.nan) -> HinfNorm:
     As, Bs, Cs, D, modal = _prepare(A, B, C, D)
     if As.shape[0] == 0 or Bs.shape[1] == 0 or Cs.shape[0] == 0:
         value = float(np.linalg.norm(D, 2)) if D.size else 0.0
@@ -714,8 +731,25 @@ def hinf_norm(A, B, C, D, rtol: float = 1e-9) -> HinfNorm:
     if verdict == "undecided":
         low, _, w, _ = _first_level(ev)
         return HinfNorm(low, w, False, math.inf, 0, "undecided-stability", verdict)
-    value, w, achieved, it, method = _hinf_stable(ev, rtol)
+    value, w, achieved, it, method = _hinf_stable(ev, rtol, hint)
     return HinfNorm(value, w, True, achieved, it, method, verdict)
+
+
+def hinf_norm_many(systems, rtol: float = 1e-9) -> list[HinfNorm]:
+    """:func:`hinf_norm` of many systems, e.g. the closed loops on a grid of the polytope.
+
+    Each system is certified on its own (same bracket as :func:`hinf_norm`); the previous system's
+    peak frequency is added to the Newton starts, which on neighbouring grid points usually makes
+    the first value the norm, so one Hamiltonian eigenvalue computation per system suffices.
+    """
+    out: list[HinfNorm] = []
+    hint = math.nan
+    for system in systems:
+        h = _hinf_norm(*system, rtol=rtol, hint=hint)
+        out.append(h)
+        if h.stable and math.isfinite(h.frequency):
+            hint = h.frequency
+    return out
 
 
 def level_test(A, B, C, D, gamma: float) -> tuple[float, float]:

@@ -159,3 +159,15 @@ def test_hinf_grid_check_fails_when_exact_underestimates(monkeypatch):
 def test_value_is_a_lower_bound_within_rtol(a):
     h = hinf_norm([[-a]], [[1.0]], [[1.0]], [[0.0]], rtol=1e-6)
     assert 1 / a / (1 + 1e-6) <= h.value <= 1 / a * (1 + 1e-12)
+
+
+def test_hinf_norm_many_matches_one_by_one():
+    from proofs_check.hinf import hinf_norm_many
+
+    base = chain(4, 1e-3)
+    grid = [(base[0] * (1 + 0.01 * k), *base[1:]) for k in range(5)] + [random_stable(7)]
+    many = hinf_norm_many(grid)
+    assert len(many) == len(grid)
+    for h, system in zip(many, grid, strict=True):
+        ref = ab13dd(*system)
+        assert h.stable and h.value <= ref * (1 + 1e-9) and ref <= h.value * (1 + h.rtol) * (1 + 1e-9)
