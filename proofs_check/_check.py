@@ -47,17 +47,14 @@ def classify(margin: float, tolerance: float) -> Status:
 
 def _jsonable(value: Any) -> Any:
     """Plain-JSON form of evidence (numpy arrays and scalars become lists and floats)."""
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover
-        np = None
-    if np is not None:
-        if isinstance(value, np.ndarray):
-            if np.iscomplexobj(value):
-                return [[float(z.real), float(z.imag)] for z in value.ravel()]
-            return _jsonable(value.tolist())
-        if isinstance(value, np.generic):
-            return _jsonable(value.item())
+    import numpy as np  # numpy is a dependency of proofs_check; imported here to keep _check light
+
+    if isinstance(value, np.ndarray):
+        if np.iscomplexobj(value):
+            return [[float(z.real), float(z.imag)] for z in value.ravel()]
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return _jsonable(value.item())
     if isinstance(value, complex):
         return [_finite(value.real), _finite(value.imag)]
     if isinstance(value, float):

@@ -20,6 +20,7 @@ from __future__ import annotations
 import ast
 import math
 from collections.abc import Mapping
+from typing import cast
 
 import numpy as np
 
@@ -69,8 +70,8 @@ def _validate(node: ast.AST, depth: int) -> None:
         _validate(node.operand, depth + 1)
     elif isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
         if isinstance(node.op, ast.Pow) and isinstance(node.right, ast.Constant):
-            if abs(float(node.right.value)) > MAX_EXPONENT:
-                raise ExpressionError(f"exponent {node.right.value} exceeds {MAX_EXPONENT}")
+            if abs(float(cast(float, node.right.value))) > MAX_EXPONENT:
+                raise ExpressionError(f"exponent {node.right.value!r} exceeds {MAX_EXPONENT}")
         _validate(node.left, depth + 1)
         _validate(node.right, depth + 1)
     elif isinstance(node, ast.Call):
@@ -85,7 +86,7 @@ def _validate(node: ast.AST, depth: int) -> None:
 
 def _evaluate(node: ast.expr, names: Mapping[str, np.ndarray]) -> np.ndarray:
     if isinstance(node, ast.Constant):
-        return np.asarray(float(node.value))
+        return np.asarray(float(cast(float, node.value)))   # numeric: checked by _validate
     if isinstance(node, ast.Name):
         if node.id in names:
             return np.asarray(names[node.id], dtype=float)

@@ -29,7 +29,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from . import _interval as iv
-from ._expr import parse_expression
+from ._expr import ExpressionError, parse_expression
 from ._interval import Interval, IntervalError
 
 # A transformed tree: ("const", Interval) | ("coord", name) | ("add"|"sub"|"mul", a, b) | ("neg", a)
@@ -45,6 +45,13 @@ class Atom:
     enclosure: Interval
 
 
+def _literal(node: ast.Constant) -> float:
+    """A numeric literal (the grammar admits only int and float constants)."""
+    if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
+        raise ExpressionError(f"only numeric literals are allowed, got {node.value!r}")
+    return float(node.value)
+
+
 def names_used(node: ast.AST) -> set[str]:
     return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
 
@@ -52,7 +59,7 @@ def names_used(node: ast.AST) -> set[str]:
 def enclose(node: ast.AST, env: Mapping[str, Interval]) -> Interval:
     """Interval enclosure of an expression tree with every name bound to an interval."""
     if isinstance(node, ast.Constant):
-        return Interval.decimal(float(node.value))
+        return Interval.decimal(_literal(node))
     if isinstance(node, ast.Name):
         if node.id in env:
             return env[node.id]
@@ -116,9 +123,9 @@ class Lifter:
                                f"1/({ast.unparse(node.right)})", reciprocal=True)
             return self._product(node, self._walk(node.left), recip)
         if isinstance(node.right, ast.Constant) and names_used(node.left) & set(self.interval_names):
-            if float(node.right.value) == 1.0:
+            if _literal(node.right) == 1.0:
                 return self._walk(node.left)
-            if float(node.right.value) == 0.0:
+            if _literal(node.right) == 0.0:
                 return ("const", Interval.point(1.0)), {}
         return self._lift(node, ast.dump(node), ast.unparse(node))
 

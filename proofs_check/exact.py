@@ -141,15 +141,15 @@ def blocks_exact(name: str, param: float | None, v: Vertex, X: Dyadic, M: Dyadic
         p, ny = v.H.shape[1], v.C.shape[0]
         Z = Dyadic.from_float(v.C) @ X - Dyadic.from_float(v.D) @ M
         H, G = Dyadic.from_float(v.H), Dyadic.from_float(v.G)
-        return [dyadic_block([[He, H, Z.T], [H.T, _eye(p, -float(param)), G.T],
+        return [dyadic_block([[He, H, Z.T], [H.T, _eye(p, -float(param or 0.0)), G.T],
                               [Z, G, _eye(ny, -1.0)]])]
     if name == "alpha":  # LMI (14)
         return [He + X.times(2.0 * float(param or 0.0))]
     if name == "radius":  # LMI (15)
-        rX = -X.times(float(param))
+        rX = -X.times(float(param or 0.0))
         return [dyadic_block([[rX, W], [W.T, rX]])]
     if name == "theta":  # LMI (16) divided by sin(theta) > 0
-        t = math.radians(float(param))
+        t = math.radians(float(param or 0.0))
         cot = math.cos(t) / math.sin(t)
         width = 1e-12 * (1 + abs(cot) + 1 / math.sin(t) ** 2)
         skew = W - W.T
@@ -183,8 +183,9 @@ def _check(cid: str, title: str, status: Status, evidence: dict) -> Check:
                  tolerance=0.0, evidence=evidence)
 
 
-def _all_blocks(data: ResultData, X: Dyadic, M: Dyadic, M_float: np.ndarray
+def _all_blocks(data: ResultData, X: Dyadic, M: Dyadic, M_float: np.ndarray | None
                 ) -> list[tuple[str, int, list[Dyadic]]]:
+    assert data.X is not None and M_float is not None   # the callers check for a stored X, M
     aug = [augment(data.feedback, v) for v in data.vertices]
     radii = augmented_radii(data)
     out = []
@@ -234,6 +235,7 @@ def check_lmis_exact(data: ResultData) -> list[Check]:
 def _gain_check(data: ResultData, X: Dyadic) -> Check:
     """The stored K satisfies the LMIs with the stored X and M' = K X (exact)."""
     M_gain = Dyadic.from_float(data.K) @ X
+    assert data.X is not None
     M_float = data.K @ ((data.X + data.X.T) / 2)
     statuses, evidence = [], {}
     for name, i, blocks in _all_blocks(data, X, M_gain, M_float):

@@ -61,10 +61,10 @@ def box_samples(bounds: dict[str, tuple[float, float]], budget: int, line_points
             unit.append(line)
         unit.append(_sobol(phi, max(budget - sum(len(u) for u in unit), budget // 2), seed))
     pts = np.vstack(unit) if phi else np.zeros((1, 0))
-    values = {k: lo[i] + (hi[i] - lo[i]) * pts[:, i] for i, k in enumerate(names)}
-    for k, (a, _) in bounds.items():
-        if k not in values:
-            values[k] = np.full(len(pts), a)
+    values = {name: lo[i] + (hi[i] - lo[i]) * pts[:, i] for i, name in enumerate(names)}
+    for name, (a, _) in bounds.items():
+        if name not in values:
+            values[name] = np.full(len(pts), a)
     return values
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -118,21 +119,25 @@ def lmi_block(name: str, param: float | None, v: Vertex, X: Tracked, M: Tracked,
 
     ``r`` bounds the distance of the true plant matrices to ``v`` entrywise; the returned error bound
     then covers every plant in that box (the block is affine in the plant matrices)."""
-    A, B = _plant(v.A, r and r.A), _plant(v.B, r and r.B)
+    def of(f: str) -> Tracked:
+        return _plant(getattr(v, f), None if r is None else getattr(r, f))
+    if param is None and name != "alpha":
+        raise ValueError(f"LMI family {name!r} needs its parameter")
+    A, B = of("A"), of("B")
     W = add(matmul(A, X), matmul(B, M), -1.0)
     He = add(W, W.T)
     if name == "hinf":  # LMI (12)
         p, ny = v.H.shape[1], v.C.shape[0]
-        Z = add(matmul(_plant(v.C, r and r.C), X), matmul(_plant(v.D, r and r.D), M), -1.0)
-        H, G = _plant(v.H, r and r.H), _plant(v.G, r and r.G)
-        return block([[He, H, Z.T], [H.T, _eye(p, -float(param)), G.T], [Z, G, _eye(ny, -1.0)]])
+        Z = add(matmul(of("C"), X), matmul(of("D"), M), -1.0)
+        H, G = of("H"), of("G")
+        return block([[He, H, Z.T], [H.T, _eye(p, -float(param or 0.0)), G.T], [Z, G, _eye(ny, -1.0)]])
     if name == "alpha":  # LMI (14)
         return add(He, scale(2.0 * float(param or 0.0), X))
     if name == "radius":  # LMI (15)
-        rX = scale(-float(param), X)
+        rX = scale(-float(param or 0.0), X)
         return block([[rX, W], [W.T, rX]])
     if name == "theta":  # LMI (16)
-        s, ds, c, dc = _sincos(float(param))
+        s, ds, c, dc = _sincos(float(param or 0.0))
         Gamma, Off = scale(s, He, ds), scale(c, add(W, W.T, -1.0), dc)
         return block([[Gamma, Off], [Off.T, Gamma]])
     raise ValueError(f"unknown LMI family {name!r}; expected hinf, alpha, radius or theta")
@@ -144,7 +149,7 @@ def _power_of_two_scaling(L: np.ndarray) -> np.ndarray:
     return np.exp2(np.round(-np.log2(np.where(diag > 0, diag, 1.0))))
 
 
-def _eig_test(value: np.ndarray, error: np.ndarray) -> tuple[float, float, dict[str, float]]:
+def _eig_test(value: np.ndarray, error: np.ndarray) -> tuple[float, float, dict[str, Any]]:
     k = value.shape[0]
     lam = np.linalg.eigvalsh(value)
     norm = float(np.max(np.abs(lam)))
@@ -174,8 +179,8 @@ def negative_definite_check(id: str, family: str, title: str, L: Tracked) -> Che
         d = _power_of_two_scaling(L.value)
         m2, t2, ev2 = _eig_test(L.value * d[:, None] * d[None, :], L.error * d[:, None] * d[None, :])
         if not -t2 <= m2 <= t2:
-            ev2.update(scaling="D L D, D = diag(2^k) ~ |L_ii|^(-1/2) (exact congruence)",
-                       unscaled_margin=margin, unscaled_bound=tol)
+            ev2.update({"scaling": "D L D, D = diag(2^k) ~ |L_ii|^(-1/2) (exact congruence)",
+                        "unscaled_margin": margin, "unscaled_bound": tol})
             margin, tol, evidence = m2, t2, ev2
     return Check.from_margin(id, family, title, margin, tol, evidence)
 

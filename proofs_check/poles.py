@@ -160,9 +160,10 @@ def check_poles_box(data: ResultData, budget: int = 1000, realized_points: int =
     if data.feedback != "state":
         realized = _realized_margins(data, plants, realized_points)
         if realized is not None:
+            w_r, m_r, t_r = realized
             checks.append(_grid_check("poles-box.realized", "poles-box", "eigenvalues in S(alpha, r, "
                                       "theta) on samples of the physical box (realized loop)",
-                                      *realized, extra))
+                                      w_r, m_r, t_r, extra))
     return checks
 
 
