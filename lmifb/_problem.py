@@ -105,6 +105,24 @@ def riccati_transform(vertices: tuple[PlantVertex, ...], alpha: float) -> np.nda
     return t[:, None] * T
 
 
+def performance_scale(vertices: tuple[PlantVertex, ...]) -> float:
+    """Size of the open-loop static gain ``||G - C A^+ H||`` (largest over the vertices, ``>= 1``): with
+    velocity feedback the static gain cannot be changed (``v = 0`` at rest), so ``gamma`` is at least
+    this, and ``mu = gamma^2`` can be ``1e12`` for a soft plant; scaling the performance output by it
+    keeps ``mu`` near 1 for the solver."""
+    best = 1.0
+    for v in vertices:
+        if not v.H.size or not v.C.size:
+            continue
+        try:   # pinv: the augmented A has the (decoupled) integrator of the input
+            dc = v.G - v.C @ np.linalg.pinv(v.A) @ v.H
+        except np.linalg.LinAlgError:
+            continue
+        if np.all(np.isfinite(dc)):
+            best = max(best, float(np.linalg.norm(dc, 2)))
+    return best
+
+
 def scale_vertex(v: PlantVertex, t: np.ndarray, xi: float = 1.0) -> PlantVertex:
     """``A_hat = T^-1 A T``, ``B_hat = T^-1 B``, ``H_hat = T^-1 H / sqrt(xi)``, ``C_hat = C T sqrt(xi)``.
 
@@ -156,10 +174,17 @@ class LmiProblem:
 
     def __init__(self, vertices: tuple[PlantVertex, ...], objective: Objective, families: list[str],
                  epsilon: float = 1e-6, scaling: bool = True, t: np.ndarray | None = None,
-                 xi_factor: float = 1.0, transform: np.ndarray | None = None) -> None:
+                 xi_factor: float = 1.0, transform: np.ndarray | None = None,
+                 performance_scale: float = 1.0) -> None:
         import cvxpy as cp
 
         t0 = time.perf_counter()
+        # performance output y / g (H-inf only): (X, M, mu) is feasible for the plant iff
+        # (g^2 X, g^2 M, mu / g^2) is for the scaled output (congruence blkdiag(g I, I / g, I)).
+        self.g = float(performance_scale) if "hinf" in families else 1.0
+        if self.g != 1.0:
+            vertices = tuple(PlantVertex(A=v.A, B=v.B, H=v.H, C=v.C / self.g, D=v.D / self.g,
+                                         G=v.G / self.g) for v in vertices)
         self.T = None if transform is None else np.asarray(transform, dtype=float)
         if self.T is not None:
             self.t = np.sqrt(np.sum(self.T ** 2, axis=1))     # reported scale of each state
@@ -323,8 +348,11 @@ class LmiProblem:
             t = self.t
             X, M = self.xi * Xh * np.outer(t, t), self.xi * Mh * t[None, :]
             K = None
-        X = 0.5 * (X + X.T)
-        mu = None if self.mu is None else float(self.mu.value)
+        X = 0.5 * (X + X.T) / self.g ** 2
+        M = M / self.g ** 2
+        mu = None if self.mu is None else float(self.mu.value) * self.g ** 2
+        if value is not None and self.objective is Objective.HINF:
+            value = float(value) * self.g ** 2
         return RawSolution(status, X, M, mu, None if value is None else float(value), solve_time,
                            setup, solver, K)
 

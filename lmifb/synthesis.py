@@ -20,7 +20,7 @@ import numpy as np
 
 from ._controllability import check_preconditions
 from ._farkas import certificate_document, find_certificate
-from ._problem import LmiProblem, RawSolution, riccati_scaling, riccati_transform
+from ._problem import LmiProblem, RawSolution, performance_scale, riccati_scaling, riccati_transform
 from .augment import augment
 from .errors import InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
@@ -79,6 +79,7 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     K = raw.K if raw.K is not None else np.linalg.solve(raw.X, raw.M.T).T   # K = M X^-1
     # the gain that is implemented must satisfy the LMIs itself (M' = K X), not only (X, M)
     _self_check(design_vertices, families, spec.region, replace(raw, M=K @ raw.X), what="the gain K")
+    _check_poles(design_vertices, spec.region, K, raw.status)
     K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
     report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
@@ -137,6 +138,13 @@ def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
             again = retry.solve(spec.region, solver, timeout, backoff=0.0)
             if again.status == "optimal":
                 return retry, again
+    g = performance_scale(vertices) if "hinf" in families else 1.0
+    if g > 10.0:   # gamma is at least the static gain: keep mu = gamma^2 near 1 for the solver
+        retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True,
+                           performance_scale=g)
+        again = retry.solve(spec.region, solver, timeout, backoff=0.01)
+        if again.status == "optimal":
+            return retry, again
     return _solve_transformed(spec, vertices, families, solver, timeout, first, raw)
 
 
@@ -149,8 +157,10 @@ def _solve_transformed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], fami
     T = riccati_transform(vertices, spec.region.alpha or 0.0)
     if T is None or not np.all(np.isfinite(T)):
         return first, raw
+    g = performance_scale(vertices) if "hinf" in families else 1.0
     try:
-        retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True, transform=T)
+        retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True, transform=T,
+                           performance_scale=g if g > 10.0 else 1.0)
     except (ValueError, np.linalg.LinAlgError):
         return first, raw
     again = retry.solve(spec.region, solver, timeout, backoff=0.01)
@@ -266,6 +276,23 @@ def _self_check(vertices: tuple[PlantVertex, ...], families: list[str], region: 
                                   f"violated{via} (relative max eigenvalue {top:.3g}); not certified",
                                   status=raw.status)
     return float(worst)
+
+
+def _check_poles(vertices: tuple[PlantVertex, ...], region: Region, K: np.ndarray, status: str) -> None:
+    """The closed-loop poles of ``A_i - B_i K`` at the vertices must lie in ``Re s < -alpha`` (and
+    ``|s| < r``): when ``X`` is too ill-conditioned for ``K = M X^-1`` to be accurate, the LMIs can
+    hold to working precision while the implemented gain does not do what they promise."""
+    alpha = float(region.alpha or 0.0)
+    for i, v in enumerate(vertices, start=1):
+        lam = np.linalg.eigvals(v.A - v.B @ K)
+        bad = lam.real >= -alpha * (1 - 1e-6)
+        if region.radius is not None:
+            bad |= np.abs(lam) >= region.radius * (1 + 1e-6)
+        if np.any(bad):
+            worst = complex(lam[np.argmax(bad)])
+            raise SolverError(f"solver returned '{status}' but the gain K = M X^-1 puts a closed-loop pole "
+                              f"at {worst:.4g} at vertex {i}, outside the region (X too ill-conditioned "
+                              f"for K to be accurate); not certified", status=status)
 
 
 def _solver_version(name: str) -> str:

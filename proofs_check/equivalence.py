@@ -37,14 +37,16 @@ dimension involved):
   .. math:: \\tau_{sim} = c N u (g_d + g_r) + \\tau_c \\, a.
 
 * ``equivalence.tf`` -- both transfer functions are evaluated on power-of-two balanced realizations
-  (exact similarities). At each frequency, with ``R = sI - A`` and the first-order sensitivity of
-  ``G(s) = C R^-1 H + G`` to a relative perturbation of ``A`` (a backward-stable solve is exact for
-  ``R + dR``, ``||dR|| <= c N u ||R||``; the realized loop is the similarity image of the design loop up
-  to the measured relative residual ``rho`` of ``equivalence.similarity``, amplified by
-  ``kappa(T)``):
+  (exact similarities). At each frequency, with ``R = sI - A = P L U`` (partial pivoting) and
+  ``x = R^-1 H``: the solve is exact for ``R + dR``, ``|dR| <= gamma_3N |L||U|`` (the growth
+  ``|| |L||U| ||`` is computed, not assumed), and the realized loop is the similarity image of the
+  design loop up to the measured relative residual ``rho`` of ``equivalence.similarity`` (amplified by
+  ``kappa(T_b)``). To first order, for each of the two evaluations
 
-  .. math:: \\nu = (\\|R\\| + \\|A\\|)\\,\\|C R^{-1}\\|\\,\\|R^{-1} H\\| / \\|G(s)\\|, \\qquad
-            \\tau_{tf}(\\omega) = 2\\,\\bigl(c N u + \\kappa(T)\\, \\rho\\bigr)\\, \\max(\\nu_d, \\nu_r).
+  .. math:: e = \\frac{\\gamma_{3N}\\, \\| |L||U| \\|\\, \\|C R^{-1}\\|\\, \\|x\\|
+                 + (N+1) u (\\|C\\| \\|x\\| + \\|G\\|)}{\\|G(s)\\|}, \\qquad
+            \\tau_{tf}(\\omega) = 2\\,\\bigl(e_d + e_r + \\kappa(T_b)\\, \\rho\\, \\|A\\|\\,
+            \\|C R^{-1}\\| \\|x\\| / \\|G(s)\\|\\bigr).
 
 * ``equivalence.trajectory`` -- both loops are simulated on balanced realizations (exact ZOH
   steps ``x+ = Phi x + Gamma w``) and compared through ``T_b``, the similarity in balanced coordinates.
@@ -71,6 +73,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 from scipy.linalg import expm, matrix_balance
 
 from ._check import Check, Status
@@ -314,18 +317,30 @@ def balanced_system(sys: tuple) -> tuple[tuple, np.ndarray]:
     return (A * s[None, :] / s[:, None], H / s[:, None], C * s[None, :], G), s
 
 
-def _response(sys: tuple, s: complex) -> tuple[np.ndarray, float, float]:
-    """``G(s)``, ``cond(sI - A)`` and the first-order sensitivity of ``G(s)`` to a relative perturbation
-    of ``sI - A`` (or ``A``): ``nu = (||R|| + ||A||) ||C R^-1|| ||R^-1 H|| / ||G(s)||``, ``R = sI - A``."""
+def _response(sys: tuple, s: complex) -> tuple[np.ndarray, float, float, float]:
+    """``G(s)``, ``cond(sI - A)``, and the first-order relative error bound of the evaluation as
+    ``(own, per_data)``: ``own = (gamma_3n g ||R|| + N u ||C|| ||x|| / ||R^-1 H||...)`` -- see below.
+
+    With ``R = sI - A = P L U`` (partial pivoting), the solve is exact for ``R + dR``,
+    ``|dR| <= gamma_3n |L||U|``, so ``||dG|| <= gamma_3n || |L||U| || ||C R^-1|| ||R^-1 H||``; the
+    growth ``|| |L||U| ||`` is computed, not assumed. A relative perturbation ``d`` of ``A`` gives
+    ``||dG|| <= d ||A|| ||C R^-1|| ||R^-1 H||``. Both are returned relative to ``||G(s)||``."""
     A, H, C, G = sys
-    R = s * np.eye(A.shape[0]) - A
-    X = np.linalg.solve(R, H)
-    Y = np.linalg.solve(R.T, C.T).T                    # C R^-1
+    k = A.shape[0]
+    R = s * np.eye(k) - A
+    lu, piv = scipy.linalg.lu_factor(R, check_finite=False)
+    L, U = np.tril(lu, -1) + np.eye(k), np.triu(lu)
+    X = np.linalg.solve(R, H)              # LAPACK gesv: the same getrf factors as lu_factor
+    Y = np.linalg.solve(R.T, C.T).T                    # C R^-1 (for the bound only)
     resp = C @ X + G
+    g = max(_norm(resp), 1e-300)
+    sensitivity = _norm(Y) * _norm(X) / g
+    gamma = 3 * k * UNIT_ROUNDOFF / (1 - 3 * k * UNIT_ROUNDOFF)
+    own = gamma * _norm(np.abs(L) @ np.abs(U)) * sensitivity + \
+        (k + 1) * UNIT_ROUNDOFF * (_norm(C) * _norm(X) + _norm(G)) / g
     sv = np.linalg.svd(R, compute_uv=False)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
-    nu = (float(sv[0]) + _norm(A)) * _norm(Y) * _norm(X) / max(_norm(resp), 1e-300)
-    return resp, cond, max(nu, 1.0)
+    return resp, cond, own, _norm(A) * sensitivity
 
 
 def _channels(data: ResultData, sys: tuple) -> list[tuple]:
@@ -342,18 +357,17 @@ def _channels(data: ResultData, sys: tuple) -> list[tuple]:
 
 
 def _tf_check(data: ResultData, i: int, d: tuple, r: tuple, T: np.ndarray, sim_residual: float) -> Check:
-    """Per frequency ``tau_tf = 2 (c N u + kappa(T) rho) nu`` on balanced realizations."""
+    """Per frequency ``tau_tf`` (module docstring) on balanced realizations."""
     (_, sd), (_, sr) = balanced_system(d), balanced_system(r)
     kappa_t = float(np.linalg.cond(T * sd[None, :] / sr[:, None]))
-    size = d[0].shape[0] + r[0].shape[0]
     points = []   # (relative difference, threshold, condition) per channel and frequency
     for cd, cr in zip(_channels(data, d), _channels(data, r), strict=True):
         cd, cr = balanced_system(cd)[0], balanced_system(cr)[0]
         for w in _frequencies(d[0]):
-            Gd, cond_d, nu_d = _response(cd, 1j * w)
-            Gr, cond_r, nu_r = _response(cr, 1j * w)
+            Gd, cond_d, own_d, data_d = _response(cd, 1j * w)
+            Gr, cond_r, own_r, data_r = _response(cr, 1j * w)
             rel = _rel(Gr, Gd, float(np.linalg.norm(Gd)) + 1e-300)
-            thr = 2 * (SAFETY * size * UNIT_ROUNDOFF + kappa_t * sim_residual) * max(nu_d, nu_r)
+            thr = 2 * (own_d + own_r + kappa_t * sim_residual * max(data_d, data_r))
             points.append((rel, thr, max(cond_d, cond_r)))
     violations = [p for p in points if not p[0] <= p[1]]
     if violations:
@@ -387,23 +401,19 @@ def _time_step(A: np.ndarray) -> float:
     return 0.05 / max(rho, 1e-3)
 
 
-def _propagated(Phi: np.ndarray, errors: np.ndarray) -> float:
+def _power_norms(Phi: np.ndarray, count: int) -> np.ndarray:
+    """``||Phi^k||`` for ``k = 0 .. count - 1`` (2-norm; the transient growth of the loop)."""
+    P, out = np.eye(Phi.shape[0]), np.empty(count)
+    for k in range(count):
+        out[k] = _norm(P)
+        P = Phi @ P
+    return out
+
+
+def _propagated(powers: np.ndarray, errors: np.ndarray) -> float:
     """``max_k sum_{j < k} ||Phi^(k-1-j)|| errors_j``: a bound of the accumulated error."""
-    P, powers = np.eye(Phi.shape[0]), []
-    for _ in range(len(errors)):
-        powers.append(_norm(P))
-        P = Phi @ P
-    acc = np.convolve(np.array(powers), errors)[:len(errors)]
+    acc = np.convolve(powers, errors)[:len(errors)]
     return float(np.max(acc, initial=0.0))
-
-
-def _peak_power(Phi: np.ndarray, steps: int) -> float:
-    """``max_{k <= steps} ||Phi^k||`` (transient growth of the loop over the horizon)."""
-    P, peak = np.eye(Phi.shape[0]), 1.0
-    for _ in range(steps):
-        P = Phi @ P
-        peak = max(peak, _norm(P))
-    return peak
 
 
 def _trajectory_check(data: ResultData, T: np.ndarray, d: tuple, r: tuple, sim_threshold: float) -> Check:
@@ -429,9 +439,10 @@ def _trajectory_check(data: ResultData, T: np.ndarray, d: tuple, r: tuple, sim_t
     w_norm = np.linalg.norm(_disturbance(steps + 1, db[1].shape[1]), axis=1)
     y_norm = np.linalg.norm(yd, axis=1)
     peak = max(float(np.max(y_norm)), 1e-300)
+    powers = _power_norms(Phi, steps + 1)
     rounding = SAFETY * UNIT_ROUNDOFF * (size + _norm(rb[0]) * dt) * kappa_t
-    systematic = _propagated(Phi, dt * (delta * y_norm + r_h * w_norm)) / peak
-    bound = rounding * _peak_power(Phi, steps) * np.sqrt(steps) + systematic
+    systematic = _propagated(powers, dt * (delta * y_norm + r_h * w_norm)) / peak
+    bound = rounding * float(np.max(powers)) * np.sqrt(steps) + systematic
     return _gap_check("equivalence.trajectory.v1", "vertex 1: simulated trajectories (same initial "
                       "state, same disturbance) agree", max(rel, plant_rel), bound,
                       {"dt": dt, "steps": steps, "plant_state_difference": plant_rel, "kappa_T": kappa_t})

@@ -22,7 +22,7 @@ from lmifb.errors import DesignFileError, InfeasibleError, LmifbError
 from lmifb.pipeline import design as design_or_audit
 
 from ._matfile import controller_mat
-from ._outcomes import DeadlineExceeded, Outcome, exit_code, outcome_of
+from ._outcomes import DeadlineExceeded, Outcome, exit_code, infeasible_message, outcome_of
 from ._outputs import MANIFEST, write_file_atomically, write_output_folder
 from ._solvers import unavailable
 
@@ -65,7 +65,7 @@ def _input_error(exc: BaseException, source: str) -> int:
 
 def _failure_message(exc: BaseException, source: str, timeout: float | None) -> str:
     if isinstance(exc, InfeasibleError):
-        return f"{source}: infeasible: {exc}"
+        return infeasible_message(exc, source)
     if isinstance(exc, DeadlineExceeded):
         return f"{source}: stopped after the --timeout of {timeout} s; nothing certified"
     return str(exc) if isinstance(exc, DesignFileError) else f"{source}: {exc}"

@@ -165,7 +165,7 @@ def test_soft_spring_audit_trajectory_agrees_within_its_derived_threshold(k_wall
 
 def test_transfer_function_bound_above_1e_3_is_inconclusive_not_pass():
     """Issue 10.9: the tf threshold grew to 31 and the check passed; now it is capped."""
-    v = _soft_two_mass(1e-6)
+    v = _soft_two_mass(1e-9)     # a gain of 2e6: sI - A has condition numbers up to 1e19
     doc = make_result([v], "velocity", alpha=0.05, K=_placed(v, [-0.1, -0.2, -0.3, -0.4, -0.5]))
     tf = _by_id(check_equivalence(parse_result(doc)))["equivalence.tf.v1"]
     assert tf.evidence["threshold"] > 1e-3

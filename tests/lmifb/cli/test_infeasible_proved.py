@@ -23,7 +23,7 @@ def test_proved_infeasibility_exits_1(tmp_path):
     design = write_design(tmp_path, mutated("pendulum_position", region=REGION))
     res = run_cli([design, "--out", tmp_path / "out", *FAST])
     assert res.code == 1, res.err
-    assert "infeasible" in res.err and "dual certificate" in res.err
+    assert "infeasible (proved: dual certificate verified)" in res.err
     assert not (tmp_path / "out").exists()
 
 
@@ -45,6 +45,7 @@ def test_certificate_refused_by_proofs_check_exits_3(tmp_path, monkeypatch):
     res = run_cli([design, "--out", tmp_path / "out", *FAST])
     assert res.code == 3, res.err
     assert "proved" not in res.err
+    assert "inconclusive: the solver reported infeasibility, but no dual certificate was verified" in res.err
 
 
 def test_infeasible_without_certificate_exits_3(tmp_path, monkeypatch):
