@@ -60,7 +60,7 @@ def _hinf(data: ResultData) -> list[Check]:
 
 
 def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str, Callable]]:
-    from . import equivalence, lmi, poles
+    from . import equivalence, limits, lmi, poles
     families: list[tuple[str, Callable]] = [
         ("controllability", lambda: _controllability(data)),
         ("lmi", lambda: lmi.check_lmis(data)),
@@ -75,6 +75,7 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
         ("hinf", lambda: _hinf(data)),
         ("hinf-grid", lambda: poles.check_hinf_grid(data)),
         ("equivalence", lambda: equivalence.check_equivalence(data)),
+        ("limits", lambda: limits.check_limits(data)),
     ]
     if data.X is None:
         from . import lyapunov
