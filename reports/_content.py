@@ -166,8 +166,12 @@ def scope(result: dict[str, Any]) -> dict[str, Any]:
                 f"whole hull, not only at the vertices.")
     sampled = ("Grid checks (a sample of the simplex, and a grid of the physical parameter box) "
                "are sampled evidence: they test finitely many points and prove nothing between them.")
-    return {"text": str(certificate.get("scope") or "No scope stated (no certificate)."),
-            "rule": rule, "sampled": sampled, "notes": _affinity_notes(result)}
+    rule = " ".join([rule, *_affinity_notes(result)])
+    text = str(certificate.get("scope") or "No scope stated (no certificate).")
+    notes = ["The polytope that was proved does not contain every plant of the physical parameter "
+             "box (scope 'polytope' was requested): outside it the box is only sampled."] \
+        if "does NOT contain" in text else []
+    return {"text": text, "rule": rule, "sampled": sampled, "notes": notes}
 
 
 def _affinity_notes(result: dict[str, Any]) -> list[str]:
