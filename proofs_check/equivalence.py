@@ -38,19 +38,22 @@ dimension involved):
 
 * ``equivalence.tf`` -- both transfer functions are evaluated on power-of-two balanced realizations
   (exact similarities). At each frequency, with ``R = sI - A = P L U`` (partial pivoting) and
-  ``x = R^-1 H``: the solve is exact for ``R + dR``, ``|dR| <= gamma_3N |L||U|`` (the growth
-  ``|| |L||U| ||`` is computed, not assumed), and the realized loop is the similarity image of the
+  ``x = R^-1 H`` (the factors are computed, not assumed), and the realized loop is the similarity image of the
   design loop up to the measured relative residual ``rho`` of ``equivalence.similarity`` (amplified by
   ``kappa(T_b)``). To first order, for each of the two evaluations
 
-  .. math:: e = \\frac{\\gamma_{3N}\\, \\| |L||U| \\|\\, \\|C R^{-1}\\|\\, \\|x\\|
-                 + (N+1) u (\\|C\\| \\|x\\| + \\|G\\|)}{\\|G(s)\\|}, \\qquad
+  .. math:: e = \\frac{\\gamma_{3N}\\, \\bigl\\| |C R^{-1}|\\, P |L||U|\\, |x| \\bigr\\|
+                 + (N+1) u \\| |C| |x| + |G| \\|}{\\|G(s)\\|}, \\qquad
             \\tau_{tf}(\\omega) = 2\\,\\bigl(e_d + e_r + \\kappa(T_b)\\, \\rho\\, \\|A\\|\\,
-            \\|C R^{-1}\\| \\|x\\| / \\|G(s)\\|\\bigr).
+            \\|C R^{-1}\\| \\|x\\| / \\|G(s)\\|\\bigr)
+
+  (componentwise first-order bounds in the style of Skeel: a solve is exact for ``R + dR`` with
+  ``|dR| <= gamma_3N P |L||U|``).
 
 * ``equivalence.trajectory`` -- both loops are simulated on balanced realizations (exact ZOH
   steps ``x+ = Phi x + Gamma w``) and compared through ``T_b``, the similarity in balanced coordinates.
-  Each step commits a relative rounding error ``e = c u (N + ||A_r dt||) kappa(T_b)``; such errors are
+  Each step commits a relative rounding error ``e = c u (N + ||A_r dt||) kappa(T_b)`` (the product
+  and the backward error ~ ``u ||A dt||`` of the Pade exponential, both simulations); such errors are
   not aligned from step to step, so over ``N_s`` steps they accumulate like ``sqrt(N_s)`` and are
   amplified at most by the transient growth ``P = max_k ||Phi^k||`` of the loop. The systematic part
   (the realized loop is the similarity image of the design loop only up to the residuals
@@ -322,22 +325,22 @@ def _response(sys: tuple, s: complex) -> tuple[np.ndarray, float, float, float]:
     ``(own, per_data)``: ``own = (gamma_3n g ||R|| + N u ||C|| ||x|| / ||R^-1 H||...)`` -- see below.
 
     With ``R = sI - A = P L U`` (partial pivoting), the solve is exact for ``R + dR``,
-    ``|dR| <= gamma_3n |L||U|``, so ``||dG|| <= gamma_3n || |L||U| || ||C R^-1|| ||R^-1 H||``; the
-    growth ``|| |L||U| ||`` is computed, not assumed. A relative perturbation ``d`` of ``A`` gives
-    ``||dG|| <= d ||A|| ||C R^-1|| ||R^-1 H||``. Both are returned relative to ``||G(s)||``."""
+    ``|dR| <= gamma_3n P |L||U|``, so to first order ``|dG| <= gamma_3n |C R^-1| P |L||U| |R^-1 H|``
+    (componentwise; the factors are computed, not assumed). A relative perturbation ``d`` of ``A``
+    gives ``||dG|| <= d ||A|| ||C R^-1|| ||R^-1 H||``. Both are returned relative to ``||G(s)||``."""
     A, H, C, G = sys
     k = A.shape[0]
     R = s * np.eye(k) - A
-    lu, piv = scipy.linalg.lu_factor(R, check_finite=False)
-    L, U = np.tril(lu, -1) + np.eye(k), np.triu(lu)
-    X = np.linalg.solve(R, H)              # LAPACK gesv: the same getrf factors as lu_factor
+    P, L, U = scipy.linalg.lu(R, check_finite=False)       # R = P L U, the getrf factors
+    X = np.linalg.solve(R, H)              # LAPACK gesv: the same getrf factors
     Y = np.linalg.solve(R.T, C.T).T                    # C R^-1 (for the bound only)
     resp = C @ X + G
     g = max(_norm(resp), 1e-300)
-    sensitivity = _norm(Y) * _norm(X) / g
     gamma = 3 * k * UNIT_ROUNDOFF / (1 - 3 * k * UNIT_ROUNDOFF)
-    own = gamma * _norm(np.abs(L) @ np.abs(U)) * sensitivity + \
-        (k + 1) * UNIT_ROUNDOFF * (_norm(C) * _norm(X) + _norm(G)) / g
+    # componentwise first-order bound |dG| <= gamma |C R^-1| P |L||U| |R^-1 H| (Skeel)
+    own = gamma * _norm(np.abs(Y) @ (P @ (np.abs(L) @ np.abs(U))) @ np.abs(X)) / g + \
+        (k + 1) * UNIT_ROUNDOFF * _norm(np.abs(C) @ np.abs(X) + np.abs(G)) / g
+    sensitivity = _norm(Y) * _norm(X) / g
     sv = np.linalg.svd(R, compute_uv=False)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
     return resp, cond, own, _norm(A) * sensitivity
@@ -440,6 +443,7 @@ def _trajectory_check(data: ResultData, T: np.ndarray, d: tuple, r: tuple, sim_t
     y_norm = np.linalg.norm(yd, axis=1)
     peak = max(float(np.max(y_norm)), 1e-300)
     powers = _power_norms(Phi, steps + 1)
+    # per step, both simulations: the product and the exponential (backward error ~ u ||A dt||)
     rounding = SAFETY * UNIT_ROUNDOFF * (size + _norm(rb[0]) * dt) * kappa_t
     systematic = _propagated(powers, dt * (delta * y_norm + r_h * w_norm)) / peak
     bound = rounding * float(np.max(powers)) * np.sqrt(steps) + systematic

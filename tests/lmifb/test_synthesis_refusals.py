@@ -144,3 +144,12 @@ def test_det_1e_3_designs_are_certified(objective):
     design = lmifb.synthesize(_spec(_soft_two_mass(1e-3), 0.05, objective), solver="CLARABEL")
     cert = verify(json.loads(json.dumps(design.to_json())))
     assert cert.verdict is Verdict.CERTIFIED, (cert.failed, cert.inconclusive)
+
+
+def test_det_1e_6_design_is_certified():
+    """Before: 'infeasible' (exit 1). Now designed in the Riccati coordinates and certified."""
+    from proofs_check import Verdict, verify
+
+    design = lmifb.synthesize(_spec(_soft_two_mass(1e-6), 0.005, Objective.FEASIBLE), solver="CLARABEL")
+    cert = verify(json.loads(json.dumps(design.to_json())))
+    assert cert.verdict is Verdict.CERTIFIED, (cert.failed, cert.inconclusive)
