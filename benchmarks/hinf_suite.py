@@ -5,7 +5,9 @@ order ``n``: random stable systems (1 x 1 and 4 x 4) and lightly damped mass--sp
 4 x 4, random masses and springs in ``[0.5, 2]``, light Rayleigh damping). For every system the three
 timings are taken side by side in the same loop (medians over ``repeats``): ``hinf_norm`` with its
 certified bracket, AB13DD (``tol = 1e-10``), and one dense eigenvalue computation of the ``2n x 2n``
-Hamiltonian (``numpy.linalg.eigvals``), the floor of any Hamiltonian method. Run with one BLAS thread.
+Hamiltonian at the level of the norm (``numpy.linalg.eigvals``), the floor of any Hamiltonian
+method; interleaved, minimum over ``repeats`` rounds. Where the two norms differ by more than 1e-9,
+mpmath evaluates sigma_max at both frequencies and decides. Run with one BLAS thread.
 """
 
 from __future__ import annotations
@@ -52,57 +54,101 @@ def system(family: str, n: int, seed: int) -> tuple[np.ndarray, ...]:
     return make(n, seed, int(io.split("x")[0]))
 
 
-def ab13dd(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> float:
+def ab13dd(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> tuple[float, float]:
+    """AB13DD's peak gain and its frequency."""
     import slycot
 
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    gpeak, _ = slycot.ab13dd("C", "I", "N", "Z", n, m, p, A, np.eye(n), B, C, D, tol=1e-10)
-    return float(gpeak)
+    gpeak, fpeak = slycot.ab13dd("C", "I", "N", "Z", n, m, p, A, np.eye(n), B, C, D, tol=1e-10)
+    return float(gpeak), float(fpeak)
 
 
-def _hamiltonian_eig(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> Callable[[], Any]:
-    Hm = np.block([[A, B @ B.T], [-C.T @ C, -A.T]])
+def mp_sigma_max(A, B, C, D, w: float, digits: int = 30) -> float:
+    """sigma_max(G(jw)) of the float matrices in mpmath (the referee when the two methods disagree)."""
+    import mpmath
+
+    with mpmath.workdps(digits):
+        n = A.shape[0]
+        M = mpmath.matrix(n, n)
+        for i in range(n):
+            for j in range(n):
+                M[i, j] = -mpmath.mpf(float(A[i, j]))
+            M[i, i] += mpmath.mpc(0, w)
+        X = mpmath.matrix(n, B.shape[1])
+        for k in range(B.shape[1]):
+            x = mpmath.lu_solve(M, mpmath.matrix(B[:, k].tolist()))
+            for i in range(n):
+                X[i, k] = x[i]
+        G = mpmath.matrix(C.tolist()) * X + mpmath.matrix(D.tolist())
+        if G.rows == 1 or G.cols == 1:
+            return float(mpmath.sqrt(mpmath.fsum(abs(G[i, j]) ** 2 for i in range(G.rows)
+                                                 for j in range(G.cols))))
+        return float(mpmath.sqrt(max(mpmath.re(e) for e in mpmath.eighe(G.H * G, eigvals_only=True))))
+
+
+def _hamiltonian_eig(A: np.ndarray, B: np.ndarray, C: np.ndarray, gamma: float) -> Callable[[], Any]:
+    """One dense eigenvalue computation of the Hamiltonian at the level of the norm."""
+    Hm = np.block([[A, B @ B.T / gamma**2], [-C.T @ C, -A.T]])
     return lambda: np.linalg.eigvals(Hm)
 
 
-def _median(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    times, out = [], None
+def _timed(fns: list[Callable[[], Any]], repeats: int) -> tuple[list[float], list[Any]]:
+    """Minimum over ``repeats`` rounds, the functions interleaved within each round (the machine is
+    shared: preemption hits all three alike, and the minimum is the least disturbed run)."""
+    best, outs = [float("inf")] * len(fns), [None] * len(fns)
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            outs[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best, outs
 
 
-def one_case(family: str, n: int, seed: int, repeats: int = 3) -> dict[str, Any]:
+def one_case(family: str, n: int, seed: int, repeats: int = 5) -> dict[str, Any]:
     from proofs_check.hinf import hinf_norm
 
     A, B, C, D = system(family, n, seed)
     record: dict[str, Any] = {"family": family, "n": n, "seed": seed}
     try:
-        t_ours, h = _median(lambda: hinf_norm(A, B, C, D), repeats)
+        h = hinf_norm(A, B, C, D)
     except Exception as exc:  # noqa: BLE001 - a crash is a failure of the run, recorded
         return {**record, "failure": f"hinf_norm raised {exc!r}"}
-    t_ref, ref = _median(lambda: ab13dd(A, B, C, D), repeats)
-    t_eig, _ = _median(_hamiltonian_eig(A, B, C), repeats)
+    (t_ours, t_ref, t_eig), (_, (ref, f_ref), _) = _timed(
+        [lambda: hinf_norm(A, B, C, D), lambda: ab13dd(A, B, C, D),
+         _hamiltonian_eig(A, B, C, max(h.value, 1e-300))], repeats)
     rel = abs(h.value - ref) / max(abs(ref), 1e-300)
-    failure = None
+    failure, referee = None, None
     if h.stability != "stable" or not np.isfinite(h.value):
         failure = f"stability {h.stability}"
     elif h.rtol > 1e-9 * (1 + 1e-6):
         failure = f"bracket {h.rtol:.2g} wider than 1e-9"
-    elif rel > 1e-9 and not (h.value <= ref <= h.value * (1 + h.rtol)) and ref < h.value:
-        failure = f"disagrees with AB13DD by {rel:.2g} (AB13DD below the certified lower bound)"
-    return {**record, "ours": h.value, "rtol": h.rtol, "ab13dd": ref, "rel_diff": rel,
-            "ours_s": t_ours, "ab13dd_s": t_ref, "eig_s": t_eig, "iterations": h.iterations,
-            "method": h.method, "failure": failure}
+    elif rel > 1e-9:   # the referee: sigma_max in mpmath at both frequencies
+        ours_true, ref_true = mp_sigma_max(A, B, C, D, h.frequency), mp_sigma_max(A, B, C, D, f_ref)
+        referee = {"ours_true": ours_true, "ab13dd_true": ref_true,
+                   "ab13dd_error": (ref - ref_true) / ref_true}
+        if h.value > ours_true * (1 + 1e-13):
+            failure = "value above sigma_max at its own frequency (mpmath)"
+        elif ref_true > h.value * (1 + h.rtol) * (1 + 1e-13):
+            failure = "AB13DD's frequency gives more than the certified upper bound (mpmath)"
+    return {**record, "ours": h.value, "rtol": h.rtol, "ab13dd": ref, "ab13dd_frequency": f_ref,
+            "rel_diff": rel, "referee": referee, "ours_s": t_ours, "ab13dd_s": t_ref,
+            "eig_s": t_eig, "iterations": h.iterations, "method": h.method, "failure": failure}
 
 
 def suite(sizes: tuple[int, ...] = (10, 20, 40, 60, 100), per_row: int = 25,
-          repeats: int = 3) -> dict[str, Any]:
+          repeats: int = 5) -> dict[str, Any]:
     """Every family at every size, ``per_row`` seeds each (500 systems by default)."""
     records = [one_case(f, n, s, repeats) for n in sizes for f in FAMILIES for s in range(per_row)]
     return {"records": records, "rows": summarize(records)}
+
+
+def _refereed(r: dict[str, Any]) -> float:
+    """Relative difference to the norm where mpmath refereed (AB13DD's own evaluation error
+    removed: sigma_max at AB13DD's frequency, evaluated exactly), else to AB13DD's value."""
+    if r.get("referee"):
+        true = max(r["referee"]["ab13dd_true"], r["referee"]["ours_true"])
+        return abs(r["ours"] - true) / true
+    return r["rel_diff"]
 
 
 def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -121,6 +167,7 @@ def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
                      "ratio_ab13dd": med(r["ours_s"] / r["ab13dd_s"] for r in ok),
                      "ratio_eig": med(r["ours_s"] / r["eig_s"] for r in ok),
                      "worst_rel_diff": max(r["rel_diff"] for r in ok),
+                     "worst_rel_diff_refereed": max(_refereed(r) for r in ok),
                      "worst_rtol": max(r["rtol"] for r in ok),
                      "max_iterations": max(r["iterations"] for r in ok)})
     return rows
