@@ -85,8 +85,9 @@ CASES = {
                              "$.plant.A[1][0]: expression is nested deeper than 50 levels"),
     "100kB-string": (_set(BASE, ["plant", "A"], [[0, 1], ["1+" * 50_000 + "1", 0]]), "$.plant.A[1][0]"),
     "division-by-zero": (_set(BASE, ["plant", "A"], [[0, 1], ["-g/0", 0]]), "division by zero"),
-    "pole-inside-box": (_set(BASE, ["plant", "B"], [[0], ["1/(m-0.1)"]]),
-                        "$.plant: inside the parameter box"),
+    "pole-inside-box": (_set(BASE, ["plant", "B"], [[0], ["1/(m-0.1)"]]),      # no enclosure of 1/(m - 0.1)
+                        "$.plant.B[1][0]: lifting 1/(m - 0.1) over the parameter box: division by an interval "
+                        "containing 0"),
     # shapes and structure
     "ragged": (_set(BASE, ["plant", "A"], [[0, 1], [0]]), "$.plant.A: ragged matrix"),
     "wrong-shape-B": (_set(BASE, ["plant", "B"], [[0], [1], [2]]), "$.plant.B: expected shape 2x1, got 3x1"),
