@@ -80,7 +80,6 @@ from scipy.linalg import expm
 
 from ._check import Check
 from ._data import ResultData, Vertex
-from ._loop_comparison import MAX_RELATIVE_THRESHOLD as MAX_RELATIVE_THRESHOLD
 from ._loop_comparison import (
     EPS,
     SAFETY,
@@ -92,6 +91,7 @@ from ._loop_comparison import (
     _trajectory_check,
     balanced_system,
 )
+from ._loop_comparison import MAX_RELATIVE_THRESHOLD as MAX_RELATIVE_THRESHOLD
 from .augment import augment, closed_loop
 
 
