@@ -82,6 +82,21 @@ def _variable(key: str) -> _Form:
     return _Form(frozenset({key}), lambda env: env[key])
 
 
+class _Names:
+    """``names_in`` memoized per node (each sub-tree is asked once per ancestor otherwise)."""
+
+    def __init__(self) -> None:
+        self._cache: dict[int, frozenset[str]] = {}
+
+    def __call__(self, node: ast.AST) -> frozenset[str]:
+        found = self._cache.get(id(node))
+        if found is None:
+            found = (names_in(node) if isinstance(node, ast.Name)
+                     else frozenset().union(*map(self, ast.iter_child_nodes(node))))
+            self._cache[id(node)] = found
+        return found
+
+
 def _literal(node: ast.AST, value: float) -> bool:
     return isinstance(node, ast.Constant) and not isinstance(node.value, bool) and node.value == value
 
@@ -94,9 +109,10 @@ class _Analysis:
         self.fixed = dict(fixed)
         self.atoms: dict[str, Atom] = {}
         self.where = "$"
+        self.names = _Names()      # the trees outlive the walk, so node ids are not reused
 
     def depends(self, node: ast.AST) -> bool:
-        return bool(names_in(node) & self.interval)
+        return bool(self.names(node) & self.interval)
 
     def form(self, node: ast.AST) -> _Form:
         """The multi-affine form of ``node`` (rules 1-6 of the module docstring)."""
@@ -137,7 +153,8 @@ class _Analysis:
                 raise ExpressionError(f"division by zero: {ast.unparse(node.right)} = 0")
             return _Form(a.variables, lambda env: a.fn(env) / c)
         key = "recip:" + ast.dump(node.right)
-        self._register(Atom(key, node.right, True, f"1/({ast.unparse(node.right)})", self.where))
+        if key not in self.atoms:
+            self.atoms[key] = Atom(key, node.right, True, f"1/({ast.unparse(node.right)})", self.where)
         return self._product(node, a, _variable(key))
 
     def _power(self, node: ast.BinOp) -> _Form:
@@ -149,11 +166,9 @@ class _Analysis:
 
     def _lift(self, node: ast.AST) -> _Form:
         key = ast.dump(node)
-        self._register(Atom(key, node, False, ast.unparse(node), self.where))
+        if key not in self.atoms:
+            self.atoms[key] = Atom(key, node, False, ast.unparse(node), self.where)
         return _variable(key)
-
-    def _register(self, atom: Atom) -> None:
-        self.atoms.setdefault(atom.key, atom)
 
 
 def _entry_path(key: str, i: int, j: int) -> str:
@@ -192,33 +207,36 @@ def lift_plant(compiled: Mapping[str, list[list[Expression | float]]], interval:
                    atoms=tuple(a for a in walk.atoms.values() if a.key in used))
 
 
-def enclose(node: ast.AST, box: Mapping[str, tuple[float, float]], fixed: Mapping[str, float]) -> Interval:
-    """A rigorous enclosure of ``node`` over the box (interval parameters ``box``, the others ``fixed``)."""
-    if not (names_in(node) & set(box)):
+_OPERATIONS = {ast.Add: Interval.__add__, ast.Sub: Interval.__sub__, ast.Mult: Interval.__mul__,
+               ast.Div: Interval.__truediv__}
+
+
+def enclose(node: ast.AST, box: Mapping[str, tuple[float, float]], fixed: Mapping[str, float],
+            names: Callable[[ast.AST], frozenset[str]] = names_in) -> Interval:
+    """A rigorous enclosure of ``node`` over the box (interval parameters ``box``, the others ``fixed``);
+    a sub-tree that uses no interval parameter is a constant (a point interval)."""
+    again = lambda child: enclose(child, box, fixed, names)  # noqa: E731
+    if not (names(node) & box.keys()):
         return Interval.point(evaluate_node(node, fixed))
     if isinstance(node, ast.Name):
         return Interval(*box[node.id])
     if isinstance(node, ast.UnaryOp):
-        inner = enclose(node.operand, box, fixed)
-        return -inner if isinstance(node.op, ast.USub) else inner
+        return -again(node.operand) if isinstance(node.op, ast.USub) else again(node.operand)
     if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
-        base = enclose(node.left, box, fixed)
-        if not (names_in(node.right) & set(box)):
-            return _interval.power(base, evaluate_node(node.right, fixed))
-        return _interval.power_interval(base, enclose(node.right, box, fixed))
+        if not (names(node.right) & box.keys()):
+            return _interval.power(again(node.left), evaluate_node(node.right, fixed))
+        return _interval.power_interval(again(node.left), again(node.right))
     if isinstance(node, ast.BinOp):
-        a, b = enclose(node.left, box, fixed), enclose(node.right, box, fixed)
-        ops = {ast.Add: Interval.__add__, ast.Sub: Interval.__sub__, ast.Mult: Interval.__mul__,
-               ast.Div: Interval.__truediv__}
-        return ops[type(node.op)](a, b)
+        return _OPERATIONS[type(node.op)](again(node.left), again(node.right))
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-        return _interval.FUNCTIONS[node.func.id](enclose(node.args[0], box, fixed))
+        return _interval.FUNCTIONS[node.func.id](again(node.args[0]))
     raise ExpressionError(f"cannot enclose {ast.unparse(node)!r}")   # pragma: no cover - grammar forbids it
 
 
-def atom_range(atom: Atom, box: Mapping[str, tuple[float, float]], fixed: Mapping[str, float]) -> Interval:
+def atom_range(atom: Atom, box: Mapping[str, tuple[float, float]], fixed: Mapping[str, float],
+               names: Callable[[ast.AST], frozenset[str]] = names_in) -> Interval:
     """The enclosure of one atom over the box; refuses a range that is not finite or not representable."""
-    inner = enclose(atom.node, box, fixed)
+    inner = enclose(atom.node, box, fixed, names)
     value = Interval.point(1.0) / inner if atom.reciprocal else inner
     if max(abs(value.lo), abs(value.hi)) > MAX_MAGNITUDE:
         raise ExpressionError(f"the range {value} is too large (|value| <= {MAX_MAGNITUDE:g})")
@@ -237,10 +255,10 @@ def coordinates(lifting: Lifting, parameters: Mapping[str, tuple[float, float]])
     box = {k: v for k, v in parameters.items() if v[1] > v[0]}
     fixed = {k: lo for k, (lo, hi) in parameters.items() if lo == hi}
     out = [Coordinate(n, "parameter", n, *parameters[n], key=n) for n in lifting.parameters]
-    problems, names = [], set(lifting.parameters)
+    problems, names, memo = [], set(lifting.parameters), _Names()
     for atom in lifting.atoms:
         try:
-            rng = atom_range(atom, box, fixed)
+            rng = atom_range(atom, box, fixed, memo)
         except ExpressionError as exc:
             problems.append((atom.where, f"lifting {atom.expression} over the parameter box: {exc}"))
             continue

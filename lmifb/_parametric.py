@@ -116,14 +116,15 @@ def build_parametric(params: dict[str, tuple[float, float]],
     if problems:
         raise DesignFileError(problems)
     lifting = lift_plant(compiled, intervals, {k: lo for k, (lo, hi) in params.items() if lo == hi})
-    common = {"parameters": params, "interval_names": intervals, "sources": sources,
-              "compiled": compiled, "shapes": shapes, "scope": scope, "multi_affine": lifting.multi_affine}
-    if scope is Scope.POLYTOPE:
+    if scope is Scope.POLYTOPE:          # the corners of the physical box, no lifting
         _check_vertex_limit(intervals, (), max_vertices)
-        corners = tuple(Coordinate(n, "parameter", n, *params[n], key=n) for n in intervals)
-        return ParametricForm(coordinates=corners, **common)
-    _check_vertex_limit(lifting.parameters, lifting.atoms, max_vertices)
-    return ParametricForm(coordinates=coordinates(lifting, params), lifted=lifting.entries, **common)
+        coords, lifted = tuple(Coordinate(n, "parameter", n, *params[n], key=n) for n in intervals), {}
+    else:
+        _check_vertex_limit(lifting.parameters, lifting.atoms, max_vertices)
+        coords, lifted = coordinates(lifting, params), lifting.entries
+    return ParametricForm(parameters=params, interval_names=intervals, sources=sources, compiled=compiled,
+                          shapes=shapes, scope=scope, coordinates=coords, lifted=lifted,
+                          multi_affine=lifting.multi_affine)
 
 
 def polytope_vertices(form: ParametricForm, path: str = "$.plant") -> list[PlantVertex]:
