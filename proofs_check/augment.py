@@ -61,6 +61,19 @@ def closed_loop(kind: str, v: Vertex, K: np.ndarray) -> Vertex:
     return Vertex(A=a.A - a.B @ K, B=a.B, H=a.H, C=a.C - a.D @ K, D=a.D, G=a.G)
 
 
+def batched_closed_loop(kind: str, A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """``A_aug - B_aug K`` for a stack of plants ``A (k, n, n)``, ``B (k, n, m)`` (the batched form
+    of :func:`augment` followed by :func:`closed_loop`)."""
+    k, n, m = B.shape
+    if kind == "state":
+        return A - B @ K
+    top_u = B if kind == "position" else np.zeros((k, n, m))
+    Aa = np.concatenate([np.concatenate([A, top_u], axis=2), np.zeros((k, m, n + m))], axis=1)
+    low = np.broadcast_to(np.eye(m) if kind == "position" else -np.eye(m), (k, m, m))
+    Ba = np.concatenate([np.zeros((k, n, m)) if kind == "position" else B, low], axis=1)
+    return Aa - Ba @ K
+
+
 def convex_combination(vertices: tuple[Vertex, ...] | list[Vertex], beta: np.ndarray) -> Vertex:
     """Plant at the point ``beta`` of the unit simplex, Eq. (3)."""
     beta = np.asarray(beta, dtype=float)

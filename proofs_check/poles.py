@@ -24,7 +24,7 @@ import numpy as np
 from ._check import Check
 from ._data import Region, ResultData, Vertex
 from ._expr import evaluate_matrix
-from .augment import augment, augment_radius
+from .augment import augment, augment_radius, batched_closed_loop
 from .grids import box_samples, simplex_grid
 from .scope import expression_source
 
@@ -42,18 +42,6 @@ def region_margin(eigs: np.ndarray, region: Region) -> np.ndarray:
         gap = np.clip(math.radians(region.theta_deg) - phi, -np.pi / 2, np.pi / 2)
         margin = np.minimum(margin, np.abs(eigs) * np.sin(gap))
     return margin
-
-
-def batched_closed_loop(kind: str, A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """``A_aug - B_aug K`` for a stack of plants ``A (k, n, n)``, ``B (k, n, m)``."""
-    k, n, m = B.shape
-    if kind == "state":
-        return A - B @ K
-    top_u = B if kind == "position" else np.zeros((k, n, m))
-    Aa = np.concatenate([np.concatenate([A, top_u], axis=2), np.zeros((k, m, n + m))], axis=1)
-    low = np.broadcast_to(np.eye(m) if kind == "position" else -np.eye(m), (k, m, m))
-    Ba = np.concatenate([np.zeros((k, n, m)) if kind == "position" else B, low], axis=1)
-    return Aa - Ba @ K
 
 
 def eig_margins(Acl: np.ndarray, region: Region, forming: np.ndarray | None = None):
