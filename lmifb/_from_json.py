@@ -83,6 +83,9 @@ def _spec(doc: dict[str, Any], plant: PolytopicPlant) -> DesignSpec:
     return DesignSpec(name=doc["name"], plant=plant, feedback=Feedback(d["feedback"]),
                       region=Region(**d["region"]), objective=Objective(d["objective"]),
                       u_max=None if not limits else tuple(limits["u_max"]),
+                      initial_state=None if not limits or limits.get("initial_state") is None
+                      else tuple(limits["initial_state"]),
+                      disturbance_energy=(limits or {}).get("disturbance_energy"),
                       solver=SolverOptions(**d["solver"]), gain=gain, gain_source=d.get("gain_source"),
                       simulations=tuple(d.get("scenarios") or ()), description=d.get("description", ""),
                       scope=Scope(d["scope"]) if d.get("scope") else None,

@@ -178,9 +178,11 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
     if objective is Objective.HINF and not has_hinf_data:
         problems.append(("$.objective", "'hinf' needs a disturbance (plant H) and a performance output "
                                         "(output.C)"))
-    u_max = (doc.get("limits") or {}).get("u_max")
+    limits = doc.get("limits") or {}
+    u_max = limits.get("u_max")
     if u_max is not None and len(u_max) != plant.m:
         problems.append(("$.limits.u_max", f"expected {plant.m} values (one per input), got {len(u_max)}"))
+    problems += _limit_set_problems(limits, plant, objective)
     gain, gain_source = _gain(doc.get("gain"), plant, feedback, problems)
     sims = tuple(doc.get("simulations") or ())
     problems += _simulation_problems(list(sims), plant, u_max is not None)
@@ -188,9 +190,28 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
         raise DesignFileError(problems)
     return DesignSpec(name=doc["name"], plant=plant, feedback=feedback, region=region,
                       objective=objective, u_max=None if u_max is None else tuple(map(float, u_max)),
+                      initial_state=None if limits.get("initial_state") is None
+                      else tuple(map(float, limits["initial_state"])),
+                      disturbance_energy=None if limits.get("disturbance_energy") is None
+                      else float(limits["disturbance_energy"]),
                       solver=SolverOptions(**(doc.get("solver") or {})), gain=gain,
                       gain_source=gain_source, simulations=sims, description=doc.get("description", ""),
                       scope=_scope(doc), max_vertices=max_vertices)
+
+
+def _limit_set_problems(limits: Mapping[str, Any], plant: PolytopicPlant, objective: Objective
+                        ) -> list[tuple[str, str]]:
+    """The set of the input limits: one bound per plant state; an energy bound needs LMI (12)."""
+    problems = []
+    box = limits.get("initial_state")
+    if box is not None and len(box) != plant.n:
+        problems.append(("$.limits.initial_state", f"expected {plant.n} bounds |x_j(0)| <= b_j (one per "
+                                                   f"plant state), got {len(box)}"))
+    if limits.get("disturbance_energy") is not None and objective is not Objective.HINF:
+        problems.append(("$.limits.disturbance_energy", "a disturbance-energy bound needs the 'hinf' "
+                                                        "objective (V' <= mu |w|^2 comes from LMI (12)), "
+                                                        f"got '{objective.value}'"))
+    return problems
 
 
 def _gain(raw: Any, plant: PolytopicPlant, feedback: Feedback, problems: list[tuple[str, str]]

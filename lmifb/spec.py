@@ -84,6 +84,8 @@ class DesignSpec:
     region: Region = Region()
     objective: Objective = Objective.MIN_GAIN
     u_max: tuple[float, ...] | None = None
+    initial_state: tuple[float, ...] | None = None   # |x_j(0)| <= b_j: the set the input limits hold for
+    disturbance_energy: float | None = None        # ||w||_2^2 <= W (needs the H-inf LMI (12))
     solver: SolverOptions = SolverOptions()
     gain: np.ndarray | None = None      # audit mode: K_tp / K_tv / K given by the user
     gain_source: str | None = None
@@ -116,8 +118,19 @@ class DesignSpec:
         """The normalized ``design`` block of results.json."""
         return {"feedback": self.feedback.value, "objective": self.objective.value,
                 "region": self.region.to_json(), "mode": self.mode,
-                "limits": None if self.u_max is None else {"u_max": list(self.u_max)},
+                "limits": self._limits_json(),
                 "solver": self.solver.to_json(), "description": self.description,
                 "gain_source": self.gain_source, "scenarios": list(self.simulations),
                 "scope": Scope(self.scope).value, "max_vertices": self.max_vertices,
                 "source_sha256": self.source_sha256}
+
+    def _limits_json(self) -> dict[str, Any] | None:
+        """``design.limits``: ``u_max`` and, when stated, the set the limits are proved for."""
+        if self.u_max is None:
+            return None
+        out: dict[str, Any] = {"u_max": list(self.u_max)}
+        if self.initial_state is not None:
+            out["initial_state"] = list(self.initial_state)
+        if self.disturbance_energy is not None:
+            out["disturbance_energy"] = self.disturbance_energy
+        return out
