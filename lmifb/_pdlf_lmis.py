@@ -17,6 +17,7 @@ the certificates are returned unscaled, as plain JSON entries.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -120,7 +121,9 @@ def _hinf_problem(cp, loops: list[Loop], kind: str):
 
 def _solve(problem) -> bool:
     try:
-        problem.solve(solver=_SOLVER)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")      # the status is read below; inaccurate is checked
+            problem.solve(solver=_SOLVER)
     except Exception:  # noqa: BLE001 - a solver failure means "no certificate", never a crash
         return False
     return problem.status in ("optimal", "optimal_inaccurate")
