@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,7 +21,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from strategies import SEEDS, expression_trees, parameter_boxes
 
-from lmifb import DesignFileError
+from lmifb import DesignFileError, load_design
 from lmifb.design_file import build_plant
 from lmifb.model import PolytopicPlant, Scope
 from lmifb.result import parametric_to_json
@@ -274,3 +275,19 @@ def test_every_sampled_plant_of_the_box_lies_in_the_hull_of_the_vertices(box, da
         got = interpolated[matrix][:, i, j] if interpolated is not None else vertex_values[0]
         scale = max(1.0, float(np.max(np.abs(vertex_values))), float(np.max(np.abs(physical))))
         np.testing.assert_allclose(got, physical, rtol=0, atol=1e-9 * scale, err_msg=f"{key} = {entries.get(key)}")
+
+
+# ---------------------------------------------------------------- the shipped examples
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.json"))
+EXPECTED_COORDINATES = {"quanser_suspension": ["1/(Ms)"], "pendulum": ["1/(m * l ** 2)"],
+                        "mimo_building": ["k", "1/(m)"]}
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_shipped_examples_are_proved_on_the_box(path: Path) -> None:
+    spec = load_design(path)
+    (names,) = [v for k, v in EXPECTED_COORDINATES.items() if path.stem.startswith(k)]
+    par = spec.plant.parametric
+    assert spec.scope is Scope.BOX and [c.name for c in par.coordinates] == names
+    assert len(spec.plant.vertices) == 2 ** len(names)

@@ -136,3 +136,12 @@ def test_plant_from_statespace_round_trips_through_results() -> None:
     spec = DesignSpec(name="ss", plant=plant, feedback=Feedback.POSITION, gain=np.array([[778.1146, 50.2633,
                                                                                            62.2170]]))
     _round_trip(lmifb.audit(spec))
+
+
+def test_from_json_refuses_vertices_the_parametric_form_does_not_give() -> None:
+    doc = lmifb.audit(load_design(_doc("quanser_suspension_position") | {
+        "gain": {"K": [[1.0, 2.0, 3.0, 4.0, 5.0]]}})).to_json()
+    doc["plant"]["vertices"] = doc["plant"]["vertices"][:1]
+    with pytest.raises(DesignFileError, match=r"\$\.plant\.vertices: 1 vertices stored, the parametric form "
+                                              r"gives 2 \(scope 'box'\)"):
+        Design.from_json(doc)
