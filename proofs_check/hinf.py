@@ -266,6 +266,14 @@ class _Evaluator:
             L, Rm = C @ modal.V, modal.W @ B
             self.res = (L.T[:, :, None] * Rm[:, None, :]).reshape(self.n, -1)
         self.sigma_d = float(np.linalg.norm(D, 2)) if D.size else 0.0
+        # Relative error of the modal form near the least damped resonance, to first order: the
+        # eigenvalues are off by about eps ||A|| kappa, which the peak feels divided by |Re lambda|.
+        self.modal_error = math.inf
+        if self.modal_ok and self.n:
+            kappa_i = np.linalg.norm(modal.V, axis=0) * np.linalg.norm(modal.W, axis=1)
+            with np.errstate(divide="ignore"):
+                self.modal_error = float(10 * EPS * np.linalg.norm(A)
+                                         * np.max(kappa_i / np.abs(self.lam.real)))
         self.vector = min(B.shape[1], C.shape[0]) == 1
         self.CH = np.asfortranarray(C.T.astype(complex))
         self.Bc = np.asfortranarray(B.astype(complex))
@@ -638,12 +646,18 @@ def _hinf_stable(ev: _Evaluator, rtol: float, hint: float = math.nan):
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
         cand = np.concatenate([[0.0], np.sort(cand)])
         mids = 0.5 * (cand[:-1] + cand[1:])
-        hot = ev.f_values(mids) > gamma**2 * (1.0 - 1e-6) if mids.size else np.zeros(0, bool)
-        if not hot.any() and math.isfinite(w) and np.all(
+        # The classical proof: sigma_max below the level at every midpoint. The modal form screens
+        # them; the few it cannot place clearly below (the one between the peak's own pair) are
+        # evaluated directly, with their error bound.
+        tol_m = max(1e-6, 10.0 * ev.modal_error)
+        near = mids[ev.f_values(mids) > gamma**2 * (1.0 - tol_m)] if mids.size else mids
+        if near.size <= 3 and math.isfinite(w) and np.all(
                 np.abs(cand[1:] - w) <= 0.5 * _search_scale(ev, np.array([w]))):
-            # No midpoint between consecutive candidates reaches the level (the classical proof),
-            # and the only candidates are the pair that the peak at w puts next to the axis.
-            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+            if not any(sm * (1.0 + rm) > gamma for sm, rm in
+                       (ev._accurate_one(float(m), 0.2 * rtol) for m in near)):
+                # ... and the only candidates are the pair that the peak at w (a local maximum of
+                # the direct evaluation) puts next to the axis: no interval exceeds the level.
+                return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
         w2, _ = _best_local_maximum(ev, np.concatenate([cand, mids]))
         if math.isfinite(w) and abs(w2 - w) <= 1e-9 * max(w, 1e-300):
             # Newton from every candidate and midpoint climbed back to the peak already evaluated,

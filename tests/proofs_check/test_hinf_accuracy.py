@@ -248,7 +248,7 @@ def test_level_test_recovers_from_a_poor_first_level(monkeypatch, seed):
     frequency (off the peak) and the Hamiltonian iteration still has to close the bracket."""
     import proofs_check.hinf as mod
 
-    def poor(ev, want=0.0):
+    def poor(ev, want=0.0, hint=None):
         w = float(np.abs(ev.lam.imag).max()) * (1 + 1e-3)
         low, s, rel = mod._lower_bound(ev, w)
         return low, s, w, rel
