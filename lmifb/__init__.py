@@ -32,6 +32,8 @@ _LAZY = {
     "Design": ("result", "Design"),
     "RealizedController": ("realization", "RealizedController"),
     "LmiProblem": ("synthesis", "LmiProblem"),
+    "analyze": ("analysis", "analyze"),
+    "WorstCase": ("analysis", "WorstCase"),
 }
 
 __all__ = [
@@ -50,7 +52,9 @@ __all__ = [
     "Region",
     "SolverError",
     "SolverOptions",
+    "WorstCase",
     "__version__",
+    "analyze",
     "audit",
     "augment_for_position_feedback",
     "augment_for_velocity_feedback",

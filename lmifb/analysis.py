@@ -82,7 +82,8 @@ class Bound:
 
     def to_json(self) -> dict[str, Any]:
         return {"quantity": self.quantity, "family": self.family,
-                "worst_is_largest": self.worst_is_largest, "sampled": self.sampled,
+                "worst_is_largest": self.worst_is_largest,
+                "sampled": self.sampled if math.isfinite(self.sampled) else None,
                 "where": self.where, "quadratic": self.quadratic,
                 "parameter_dependent": self.parameter_dependent, "spec": self.spec,
                 "evaluations": self.evaluations,
@@ -93,7 +94,10 @@ class Bound:
     def from_json(cls, doc: dict[str, Any]) -> Bound:
         keys = ("quantity", "family", "worst_is_largest", "sampled", "where", "quadratic",
                 "parameter_dependent", "spec", "evaluations")
-        return cls(**{k: doc[k] for k in keys if k in doc})
+        values = {k: doc[k] for k in keys if k in doc}
+        if values.get("sampled") is None:      # not finite (an unstable sampled plant)
+            values["sampled"] = math.inf if values["worst_is_largest"] else -math.inf
+        return cls(**values)
 
 
 @dataclass(frozen=True)

@@ -90,6 +90,11 @@ def main_parser() -> argparse.ArgumentParser:
     sim.add_argument("design")
     sim.add_argument("--out")
     _solver_argument(sim)
+    an = sub.add_parser("analyze", help="worst-case analysis of the gain: sampled worst plant, common-X "
+                                        "and parameter-dependent certified bounds")
+    an.add_argument("source", metavar="design.json|results.json")
+    an.add_argument("--json", action="store_true")
+    an.add_argument("--starts", type=int, default=32, metavar="N", help="Sobol starts (default 32)")
     return p
 
 
@@ -104,11 +109,11 @@ def verify_main(argv: list[str] | None = None) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``lmifb``."""
     args = main_parser().parse_args(argv)
-    from . import _run
+    from . import _analyze, _run
 
     handler = {"run": _run.run_verify, "design": _run.run_design, "verify": _run.run_reverify,
                "report": _run.run_report, "schema": _run.run_schema, "example": _run.run_example,
-               "simulate": _run.run_simulate}[args.command]
+               "simulate": _run.run_simulate, "analyze": _analyze.run_analyze}[args.command]
     return _guarded(handler, args)
 
 
