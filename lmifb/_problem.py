@@ -26,6 +26,8 @@ import numpy as np
 import scipy.linalg
 
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
+from .lmis.input_limits import InputLimitSet
+from .lmis.input_limits import constraints as input_limit_constraints
 from .model import PlantVertex
 from .spec import Objective, Region
 
@@ -175,7 +177,7 @@ class LmiProblem:
     def __init__(self, vertices: tuple[PlantVertex, ...], objective: Objective, families: list[str],
                  epsilon: float = 1e-6, scaling: bool = True, t: np.ndarray | None = None,
                  xi_factor: float = 1.0, transform: np.ndarray | None = None,
-                 performance_scale: float = 1.0) -> None:
+                 performance_scale: float = 1.0, input_limits: InputLimitSet | None = None) -> None:
         import cvxpy as cp
 
         t0 = time.perf_counter()
@@ -204,6 +206,8 @@ class LmiProblem:
         self.X = cp.Variable((n, n), symmetric=True, name="X")
         self.M = cp.Variable((m, n), name="M")
         self.mu = cp.Variable(nonneg=True, name="mu") if "hinf" in families else None
+        self.input_limits = None if input_limits is None else input_limits.in_coordinates(   # X = kappa T X_hat T'
+            self.T if self.T is not None else np.diag(self.t), self.xi / self.g ** 2, self.g ** 2)
         self.alpha = cp.Parameter(nonneg=True, name="alpha")
         self.radius = cp.Parameter(nonneg=True, name="radius")
         self.sin_t = cp.Parameter(nonneg=True, name="sin_theta")
@@ -224,9 +228,11 @@ class LmiProblem:
         return np.eye(self.X.shape[0])
 
     def _base(self, cp: Any) -> list[Any]:
-        homogeneous = self.objective is not Objective.HINF
+        homogeneous = self.objective is not Objective.HINF and self.input_limits is None
         W = self._weight()
-        return [self.X >> (W if homogeneous else self.epsilon * W)]
+        limits = [] if self.input_limits is None else input_limit_constraints(self.input_limits, self.X,
+                                                                                self.M, self.mu)
+        return [self.X >> (W if homogeneous else self.epsilon * W)] + limits
 
     def _lmis(self, scaled: tuple[PlantVertex, ...], cp: Any) -> list[tuple[Any, np.ndarray]]:
         """Every LMI (symmetrized) with its required margin ``eps I``."""

@@ -24,6 +24,7 @@ from ._problem import LmiProblem, RawSolution, performance_scale, riccati_scalin
 from .augment import augment
 from .errors import InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
+from .lmis.input_limits import input_limit_set
 from .model import PlantVertex
 from .realization import realize, split_gain
 from .result import Design, SolverReport
@@ -98,7 +99,7 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
     matrix must be large (for the suspension the augmented force state, ``X_uu ~ 1e6``), and a solve in
     such coordinates ends 'optimal' far from the optimum. If the second solve fails, the first stands."""
     eps, scaling = spec.solver.epsilon, spec.solver.scaling
-    first = LmiProblem(vertices, spec.objective, families, eps, scaling)
+    first = LmiProblem(vertices, spec.objective, families, eps, scaling, input_limits=input_limit_set(spec))
     raw = first.solve(spec.region, solver, timeout, backoff=0.0 if scaling else 0.01)
     if scaling and raw.status != "optimal":
         # also on 'infeasible': an infeasibility certificate found in badly scaled coordinates can be
@@ -108,7 +109,7 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
         return first, raw
     d = np.sqrt(np.clip(np.diag(first.X.value), 1e-12, None)) * first.t
     t = d / np.exp(np.mean(np.log(d)))
-    second = LmiProblem(vertices, spec.objective, families, eps, scaling, t=np.clip(t, 1e-8, 1e8))
+    second = LmiProblem(vertices, spec.objective, families, eps, scaling, t=np.clip(t, 1e-8, 1e8), input_limits=input_limit_set(spec))
     raw2 = second.solve(spec.region, solver, timeout)
     second.build_time_s += first.build_time_s
     if raw2.status != "optimal":
@@ -132,7 +133,7 @@ def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
                 continue
             try:
                 retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True,
-                                   t=t, xi_factor=factor)
+                                   t=t, xi_factor=factor, input_limits=input_limit_set(spec))
             except ValueError:
                 continue
             again = retry.solve(spec.region, solver, timeout, backoff=0.0)
@@ -141,7 +142,7 @@ def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
     g = performance_scale(vertices) if "hinf" in families else 1.0
     if g > 10.0:   # gamma is at least the static gain: keep mu = gamma^2 near 1 for the solver
         retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True,
-                           performance_scale=g)
+                           performance_scale=g, input_limits=input_limit_set(spec))
         again = retry.solve(spec.region, solver, timeout, backoff=0.01)
         if again.status == "optimal":
             return retry, again
@@ -160,7 +161,7 @@ def _solve_transformed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], fami
     g = performance_scale(vertices) if "hinf" in families else 1.0
     try:
         retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True, transform=T,
-                           performance_scale=g if g > 10.0 else 1.0)
+                           performance_scale=g if g > 10.0 else 1.0, input_limits=input_limit_set(spec))
     except (ValueError, np.linalg.LinAlgError):
         return first, raw
     again = retry.solve(spec.region, solver, timeout, backoff=0.01)
@@ -223,7 +224,7 @@ def _diagnose(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: lis
         region = replace(spec.region, **{"theta_deg" if fam == "theta" else fam: None})
         try:
             raw = LmiProblem(vertices, spec.objective, fewer, spec.solver.epsilon,
-                             spec.solver.scaling).solve(region, solver)
+                             spec.solver.scaling, input_limits=input_limit_set(spec)).solve(region, solver)
         except Exception:  # noqa: BLE001 - diagnosis must never mask the original failure
             continue
         if raw.status == "optimal":
