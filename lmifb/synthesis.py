@@ -79,8 +79,7 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     worst = _self_check(design_vertices, families, spec.region, raw)
     K = raw.K if raw.K is not None else np.linalg.solve(raw.X, raw.M.T).T   # K = M X^-1
     # the gain that is implemented must satisfy the LMIs itself (M' = K X), not only (X, M)
-    _self_check(design_vertices, families, spec.region, replace(raw, M=K @ raw.X), what="the gain K")
-    _check_poles(design_vertices, spec.region, K, raw.status)
+    _self_check(design_vertices, families, spec.region, replace(raw, M=K @ raw.X, K=K), "the gain K")
     K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
     report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
@@ -276,6 +275,8 @@ def _self_check(vertices: tuple[PlantVertex, ...], families: list[str], region: 
                 raise SolverError(f"solver returned '{raw.status}' but LMI '{fam}' at vertex {i + 1} is "
                                   f"violated{via} (relative max eigenvalue {top:.3g}); not certified",
                                   status=raw.status)
+    if what and raw.K is not None:
+        _check_poles(vertices, region, raw.K, raw.status)
     return float(worst)
 
 
