@@ -75,15 +75,21 @@ def common_alpha(As: list[np.ndarray], alpha: float) -> float:
 def test_the_oscillator_polytope_is_hurwitz_but_has_no_common_lyapunov_matrix() -> None:
     """The example itself, proved independently: with ``P(k) = [[k + eps c, eps], [eps, 1]]``,
     ``A(k)^T P(k) + P(k) A(k) = diag(-2 eps k, 2 (eps - c))`` (every k of the hull is Hurwitz), while
-    ``A_1 A_2`` has a negative real eigenvalue, so no common quadratic Lyapunov function exists
-    (Shorten and Narendra's condition for pairs of 2x2 Hurwitz matrices)."""
+    ``A_1 A_2`` has a negative real eigenvalue ``lambda`` (exact: trace < 0, det > 0, discriminant
+    > 0), so ``A_1 + tau A_2^-1`` with ``tau = -lambda`` is singular. A common P would also be a
+    Lyapunov matrix of ``A_2^-1`` (congruence by ``A_2^-1``) and so of ``A_1 + tau A_2^-1``: none exists
+    (the necessity half of Shorten and Narendra's condition for pairs of 2x2 Hurwitz matrices)."""
     eps = C_DAMP / 2
     for k in np.linspace(K_LO, K_HI, 31):
         A, P = oscillator(k)["A"], np.array([[k + eps * C_DAMP, eps], [eps, 1.0]])
         assert np.allclose(A.T @ P + P @ A, np.diag([-2 * eps * k, 2 * (eps - C_DAMP)]))
         assert np.all(np.linalg.eigvalsh(P) > 0)
-    product = np.linalg.eigvals(oscillator(K_LO)["A"] @ oscillator(K_HI)["A"])
-    assert np.all(np.abs(product.imag) < 1e-12) and np.min(product.real) < 0
+    from fractions import Fraction as Q
+    c = Q(2, 5)
+    A1, A2 = [[0, 1], [-1, -c]], [[0, 1], [-4, -c]]
+    P12 = [[sum(A1[i][k] * A2[k][j] for k in range(2)) for j in range(2)] for i in range(2)]
+    trace, det = P12[0][0] + P12[1][1], P12[0][0] * P12[1][1] - P12[0][1] * P12[1][0]
+    assert trace < 0 and det > 0 and trace * trace - 4 * det > 0     # two negative real eigenvalues
     assert common_alpha([oscillator(K_LO)["A"], oscillator(K_HI)["A"]], 0.0) < 0
 
 
