@@ -53,6 +53,9 @@ FAMILIES = {
     "hinf-grid": "H∞ norm of w → y on a grid of the simplex (sampled evidence).",
     "equivalence": "The realized controller reproduces the design closed loop exactly (similarity T).",
     "lyapunov": "Audit mode: a common Lyapunov matrix exists for the given gain.",
+    "limits": "Input limits |u_i(t)| ≤ u_max: proved by the invariant ellipsoid of X over the stated set "
+              "of initial states and disturbance energies, and checked against every simulation run "
+              "(a run above u_max refutes the limit).",
 }
 SAMPLED_FAMILIES = ("poles-grid", "poles-box", "hinf-grid")
 
@@ -98,7 +101,7 @@ def header(result: dict[str, Any]) -> dict[str, Any]:
         "objective": _OBJECTIVE.get(design.get("objective"), str(design.get("objective"))),
         "mode": design.get("mode", "synthesis"),
         "region": region_words(design.get("region") or {}),
-        "limits": _limits_words(design.get("limits")),
+        "limits": _limits_words(result),
         "gamma": number(lmi.get("gamma")), "mu": number(lmi.get("mu")),
         "gamma_words": _gamma_words(lmi),
         "solver": _solver_words(solver),
@@ -129,11 +132,52 @@ def _gamma_words(lmi: dict[str, Any]) -> str:
     return f"γ = {number(lmi.get('gamma'))}   (μ = γ² = {number(lmi.get('mu'))})"
 
 
-def _limits_words(limits: Any) -> str:
-    """Input limits ``u_max`` as text."""
-    if not limits or not limits.get("u_max"):
+def _limits_words(result: dict[str, Any]) -> str:
+    """Input limits ``u_max`` and what the certificate says about them (family ``limits``): PROVED only
+    when the invariant-ellipsoid check passed and the whole certificate is green; otherwise "NOT
+    proved" with the reason, and always the simulation peak (sampled evidence)."""
+    limits = (result.get("design") or {}).get("limits") or {}
+    if not limits.get("u_max"):
         return "none"
-    return "|u| ≤ " + ", ".join(number(v) for v in limits["u_max"])
+    certificate = result.get("certificate") or {}
+    found = {c.get("id"): c for c in certificate.get("checks", []) if c.get("family") == "limits"}
+    parts = []
+    for i, u in enumerate(limits["u_max"], start=1):
+        proof, sim = found.get(f"limits.u{i}.proof"), found.get(f"limits.u{i}.simulations")
+        parts.append(f"|u{i}| ≤ {number(u)}: " + _proof_words(proof, certificate.get("verdict"))
+                     + "; " + _peak_words(sim))
+    return "; ".join(parts)
+
+
+def _proof_words(check: dict[str, Any] | None, verdict: str | None) -> str:
+    """The invariant-ellipsoid part of :func:`_limits_words`."""
+    if check is None:
+        return "not proved (no initial-state set stated: u_max is used by the simulations only)"
+    evidence = check.get("evidence") or {}
+    where = str(evidence.get("statement", "the stated set")).replace("<=", "≤")
+    bound = evidence.get("bound")
+    bound_words = f"invariant-ellipsoid bound {number(bound, 4)}" if bound is not None else ""
+    if check.get("status") == "pass":
+        if verdict == "certified":
+            return f"PROVED for {where} ({bound_words})"
+        return (f"NOT proved: the {bound_words} is below u_max for {where}, but it rests on the other "
+                f"checks and the verdict is {verdict or 'missing'}")
+    if check.get("status") == "fail":
+        reason = evidence.get("reason") or f"the {bound_words} exceeds u_max"
+        return f"NOT PROVED for {where} ({reason})"
+    return f"not decided for {where} ({bound_words or evidence.get('reason', '')} within its tolerance)"
+
+
+def _peak_words(check: dict[str, Any] | None) -> str:
+    """The simulation part of :func:`_limits_words` (sampled evidence, never a proof)."""
+    if check is None:
+        return "no simulation run"
+    peak = number((check.get("evidence") or {}).get("peak"), 4)
+    if check.get("status") == "fail":
+        return f"simulation peak {peak} EXCEEDS the limit (check failed)"
+    if check.get("status") == "pass":
+        return f"simulation peak {peak} (within; sampled evidence)"
+    return f"simulation peak {peak} (at the limit within rounding)"
 
 
 def _solver_words(solver: dict[str, Any] | None) -> str:

@@ -145,6 +145,7 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
         proved = cert["verdict"] == "certified"
         lines.append(f"  {'guaranteed' if proved else 'claimed (NOT proved)'} H-inf cost gamma = "
                      f"{gamma:.6g} (Theorem 1)")
+    lines += _limit_lines(doc, cert)
     for fam, (m, cid) in sorted(_worst_by_family(cert).items()):
         lines.append(f"  {fam:<16} worst margin {m:.3g}  ({cid})" if m is not None else f"  {fam:<16} {cid}")
     for cid in cert["failed"]:
@@ -156,6 +157,30 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
             ("report.html", "html" in outputs), ("report.pdf", "pdf" in outputs)) if on]
         lines.append(f"  outputs: {out}/ ({', '.join(names)})")
     return "\n".join(lines)
+
+
+def _limit_lines(doc: dict[str, Any], cert: dict[str, Any]) -> list[str]:
+    """One line per input limit: PROVED (invariant ellipsoid, certificate green) or why not, and the
+    simulation peak (family ``limits`` of proofs_check; docs/proofs.md "Input limits")."""
+    u_max = ((doc.get("design") or {}).get("limits") or {}).get("u_max") or []
+    found = {c["id"]: c for c in cert.get("checks", []) if c.get("family") == "limits"}
+    lines = []
+    for i, u in enumerate(u_max, start=1):
+        proof, sim = found.get(f"limits.u{i}.proof"), found.get(f"limits.u{i}.simulations")
+        ev = (proof or {}).get("evidence") or {}
+        if proof is None:
+            words = "not proved (no initial-state set stated; u_max is used by the simulations only)"
+        elif proof["status"] == "pass" and cert["verdict"] == "certified":
+            words = f"PROVED for {ev.get('statement')} (bound {ev.get('bound'):.6g})"
+        elif proof["status"] == "pass":
+            words = f"NOT proved (bound {ev.get('bound'):.6g} rests on the other checks; verdict {cert['verdict']})"
+        else:
+            words = f"NOT PROVED ({ev.get('reason') or 'bound ' + format(ev.get('bound', float('nan')), '.6g') + ' > u_max'})"
+        peak = (sim or {}).get("evidence", {}).get("peak")
+        tail = ("no simulation run" if sim is None else f"simulation peak {peak:.4g}"
+                + (" EXCEEDS u_max" if sim["status"] == "fail" else ""))
+        lines.append(f"  input limit |u{i}| <= {u:g}: {words}; {tail}")
+    return lines
 
 
 def _emit_json(payload: dict[str, Any]) -> None:
