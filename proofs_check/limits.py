@@ -95,8 +95,8 @@ def set_words(limits: dict[str, Any], feedback: str) -> str:
 
 
 def integrator_words(feedback: str) -> str:
-    return {"position": "controller state z(0) = 0, i.e. u(0) = -K2 S^-1 d(0) (Eq. (33), omega(0) = 0)",
-            "velocity": "integrator state z(0) = 0, i.e. g(0) = -K1 d(0) (Fig. 5)",
+    return {"position": "input u(0) = 0, i.e. controller state z(0) = K2 S^-1 (d(0) - E omega(0)) (Eq. (33))",
+            "velocity": "integrator z(0) = 0, i.e. controller state g(0) = -K1 d(0) (Fig. 5)",
             "state": "no controller state"}[feedback]
 
 
@@ -113,37 +113,11 @@ def check_limits(data: ResultData) -> list[Check]:
 # --- the proof -------------------------------------------------------------------------------------
 
 def initial_map(data: ResultData) -> list[list[Fraction]]:
-    """``T0`` (n_aug x n, exact rationals): the augmented state at t = 0 is ``T0 x(0)`` under the
-    consistent initialization of :func:`integrator_words`."""
-    n, m, q = data.n, data.m, data.q
-    rows = [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
-    if data.feedback == "velocity":
-        rows += [[Fraction(0)] * n for _ in range(m)]
-    elif data.feedback == "position":                # u(0) = -K2 S^-1 d(0)
-        S_inv = _inverse([[Fraction(float(x)) for x in row] for row in data.S])
-        K2 = [[Fraction(float(x)) for x in row[q:n]] for row in data.K]
-        for i in range(m):
-            L = [sum((K2[i][k] * S_inv[k][j] for k in range(q)), Fraction(0)) for j in range(q)]
-            rows.append([-x for x in L] + [Fraction(0)] * q)
-    return rows
-
-
-def _inverse(S: list[list[Fraction]]) -> list[list[Fraction]]:
-    """Exact inverse (Gauss-Jordan); raises ZeroDivisionError if ``S`` is singular."""
-    q = len(S)
-    A = [row[:] + [Fraction(int(i == j)) for j in range(q)] for i, row in enumerate(S)]
-    for col in range(q):
-        piv = next((r for r in range(col, q) if A[r][col] != 0), None)
-        if piv is None:
-            raise ZeroDivisionError("S is singular (the kinematic rows d' = S v + E w)")
-        A[col], A[piv] = A[piv], A[col]
-        p = A[col][col]
-        A[col] = [x / p for x in A[col]]
-        for r in range(q):
-            if r != col and A[r][col] != 0:
-                f = A[r][col]
-                A[r] = [x - f * y for x, y in zip(A[r], A[col], strict=True)]
-    return [row[q:] for row in A]
+    """``T0`` (n_aug x n): the augmented state at t = 0 is ``T0 x(0) = [x(0); 0]`` (``x(0)`` for state
+    feedback), i.e. the controller's extra state starts at 0 in the design coordinates
+    (:func:`integrator_words`)."""
+    n, extra = data.n, data.n_aug - data.n
+    return [[Fraction(int(i == j)) for j in range(n)] for i in range(n + extra)]
 
 
 def _frac(d: Dyadic) -> list[list[Fraction]]:
@@ -260,11 +234,7 @@ def proof_checks(data: ResultData, limits: dict[str, Any]) -> list[Check]:
         return [Check.from_margin(cid, FAMILY, title, math.nan, 0.0,
                                   {"reason": "lambda_min(D X D) could not be bounded away from 0",
                                    "statement": words}) for cid, title in ids]
-    try:
-        rho_nom, rho_up, how = initial_level(data, limits["initial_state"], D, Xhat, lam_lo)
-    except ZeroDivisionError as exc:
-        return [Check.from_margin(cid, FAMILY, title, -math.inf, 0.0, {"reason": str(exc)})
-                for cid, title in ids]
+    rho_nom, rho_up, how = initial_level(data, limits["initial_state"], D, Xhat, lam_lo)
     extra = Fraction(mu) * Fraction(energy)
     weights = input_weights(data, Xs)
     checks = []
