@@ -48,7 +48,14 @@ import numpy as np
 from ._check import Check, Status
 from ._data import ResultData, Vertex
 from .augment import augment
-from .lmi import Tracked, augmented_radii, lmi_block, region_families, symmetric_part
+from .lmi import (
+    Tracked,
+    _power_of_two_scaling,
+    augmented_radii,
+    lmi_block,
+    region_families,
+    symmetric_part,
+)
 
 MAX_SIZE = 64
 
@@ -183,38 +190,79 @@ def _check(cid: str, title: str, status: Status, evidence: dict) -> Check:
                  tolerance=0.0, evidence=evidence)
 
 
-def _all_blocks(data: ResultData, X: Dyadic, M: Dyadic, M_float: np.ndarray | None
-                ) -> list[tuple[str, int, list[Dyadic]]]:
+Entry = tuple[str, int, list[Dyadic], list[Dyadic] | None]
+
+
+def _all_blocks(data: ResultData, X: Dyadic, M: Dyadic, M_float: np.ndarray | None) -> list[Entry]:
+    """``(family, vertex, blocks to prove negative definite, blocks whose failure refutes)``.
+
+    Exact vertices: the blocks themselves (both roles). Vertices known to within the scope's radii:
+    with ``D`` the power-of-two Jacobi scaling and ``tau`` of :func:`enclosure_shift`,
+    ``D L D + tau I < 0`` proves the LMI for every plant within the radii, and ``D L D - tau I`` not
+    negative definite refutes it for every such plant; in between the check is inconclusive."""
     assert data.X is not None and M_float is not None   # the callers check for a stored X, M
     aug = [augment(data.feedback, v) for v in data.vertices]
     radii = augmented_radii(data)
-    out = []
+    out: list[Entry] = []
     for name, param in region_families(data):
         if param is None:
             continue
         for i, (v, r) in enumerate(zip(aug, radii, strict=True), start=1):
             blocks = blocks_exact(name, param, v, X, M)
-            if r is not None:
-                tau = enclosure_shift(name, param, v, r, data.X, M_float)
-                blocks = [b + _eye(b.N.shape[0], tau) for b in blocks]
-            out.append((name, i, blocks))
+            if r is None:
+                out.append((name, i, blocks, None))
+                continue
+            d, tau = enclosure_shift(name, param, v, r, data.X, M_float)
+            scaled = [congruence(b, d) for b in blocks]
+            out.append((name, i, [b + _eye(b.N.shape[0], tau) for b in scaled],
+                        [b - _eye(b.N.shape[0], tau) for b in scaled]))
     return out
 
 
+def congruence(B: Dyadic, d: np.ndarray) -> Dyadic:
+    """``D B D`` exactly, for ``D = diag(d)`` with powers of two ``d``."""
+    e = [int(round(math.log2(float(x)))) for x in d]
+    lo = min(e, default=0)
+    k = len(e)
+    N = B.N.copy()
+    for a in range(k):
+        for b in range(k):
+            N[a, b] = N[a, b] << ((e[a] - lo) + (e[b] - lo))
+    shift = B.shift - 2 * lo
+    if shift < 0:
+        N, shift = N * (1 << -shift), 0
+    return Dyadic(N, shift)
+
+
+def decide(entry: Entry) -> tuple[Status, dict]:
+    """PASS if the proving blocks are negative definite; FAIL if the refuting ones are not; else
+    INCONCLUSIVE (the enclosure is too wide to decide)."""
+    _, _, prove, refute = entry
+    status, ev = prove_negative_definite(prove)
+    if status is not Status.FAIL or refute is None:
+        return status, ev
+    status2, ev2 = prove_negative_definite(refute)
+    if status2 is Status.PASS:
+        return Status.INCONCLUSIVE, {**ev, "reason": "not decided within the enclosure radii of the "
+                                     "vertex plants (L + tau I not < 0, L - tau I < 0)"}
+    return status2, ev2
+
+
 def enclosure_shift(name: str, param: float, v: Vertex, r: Vertex, X: np.ndarray, M: np.ndarray
-                    ) -> float:
-    """An upper bound ``tau`` of ``||L(P) - L(v)||_2`` over every plant ``|P - v| <= r`` (entrywise).
+                    ) -> tuple[np.ndarray, float]:
+    """The Jacobi scaling ``d`` (powers of two) and an upper bound ``tau`` of ``||D (L(P) - L(v)) D||_2``
+    over every plant ``|P - v| <= r`` (entrywise).
 
     From the rigorous forming-error bound ``E`` of :func:`proofs_check.lmi.lmi_block` started at the
-    radii: ``|L(P) - L_float| <= E`` and ``|L(v) - L_float| <= E``, so ``2 ||E||_F`` bounds it. Proving
-    ``L(v) + tau I < 0`` exactly then proves ``L(P) < 0`` for every such plant. The sector block is
-    divided by ``sin(theta)`` here (see :func:`blocks_exact`), so is ``tau``."""
-    Xs = symmetric_part(X)
-    E = lmi_block(name, param, v, Xs, Tracked.exact(M), r).error
-    tau = 2.0 * float(np.linalg.norm(E, "fro")) * (1 + 1e-9) + 1e-300
+    radii: ``|L(P) - L_float| <= E`` and ``|L(v) - L_float| <= E``, so ``2 ||D E D||_F`` bounds it. Proving
+    ``D L(v) D + tau I < 0`` exactly then proves ``L(P) < 0`` for every such plant (a congruence).
+    The sector block is divided by ``sin(theta)`` here (see :func:`blocks_exact`), so is ``tau``."""
+    L = lmi_block(name, param, v, symmetric_part(X), Tracked.exact(M), r)
+    d = _power_of_two_scaling(L.value)
+    tau = 2.0 * float(np.linalg.norm(L.error * d[:, None] * d[None, :], "fro")) * (1 + 1e-9) + 1e-300
     if name == "theta":
         tau /= math.sin(math.radians(float(param))) * (1 - 1e-12)
-    return tau
+    return d, tau
 
 
 def check_lmis_exact(data: ResultData) -> list[Check]:
@@ -225,8 +273,9 @@ def check_lmis_exact(data: ResultData) -> list[Check]:
     X = Dyadic(Xf.N + Xf.N.T, Xf.shift + 1)  # (X + X^T) / 2, exact
     status, ev = prove_negative_definite([-X])
     checks = [_check("lmi-exact.X", "X > 0 (exact)", status, ev)]
-    for name, i, blocks in _all_blocks(data, X, Dyadic.from_float(data.M), data.M):
-        status, ev = prove_negative_definite(blocks)
+    for entry in _all_blocks(data, X, Dyadic.from_float(data.M), data.M):
+        name, i = entry[0], entry[1]
+        status, ev = decide(entry)
         checks.append(_check(f"lmi-exact.{name}.v{i}", f"{name} LMI at vertex {i} (exact)", status, ev))
     checks.append(_gain_check(data, X))
     return checks
@@ -238,8 +287,9 @@ def _gain_check(data: ResultData, X: Dyadic) -> Check:
     assert data.X is not None
     M_float = data.K @ ((data.X + data.X.T) / 2)
     statuses, evidence = [], {}
-    for name, i, blocks in _all_blocks(data, X, M_gain, M_float):
-        status, ev = prove_negative_definite(blocks)
+    for entry in _all_blocks(data, X, M_gain, M_float):
+        name, i = entry[0], entry[1]
+        status, ev = decide(entry)
         statuses.append(status)
         evidence[f"{name}.v{i}"] = ev
         if status is Status.FAIL:

@@ -80,3 +80,29 @@ def test_block_above_cap_is_inconclusive(monkeypatch):
     checks = exact.check_lmis_exact(parse_result(doc))
     assert _by_id(checks)["lmi-exact.alpha.v1"].status is Status.INCONCLUSIVE
     assert "MAX_SIZE" in _by_id(checks)["lmi-exact.alpha.v1"].evidence["reason"]
+
+
+def test_congruence_by_powers_of_two_is_exact():
+    from proofs_check.exact import Dyadic, congruence
+
+    rng = np.random.default_rng(5)
+    B = rng.normal(size=(4, 4))
+    d = np.exp2(rng.integers(-6, 7, size=4)).astype(float)
+    got = congruence(Dyadic.from_float(B), d)
+    value = np.array([[float(Fraction(int(x), 1) / (1 << got.shift)) for x in row] for row in got.N])
+    assert np.array_equal(value, B * d[:, None] * d[None, :])   # exact: powers of two
+
+
+def test_enclosure_decision_is_inconclusive_between_the_shifted_blocks():
+    """Within the radii, L + tau I not < 0 but L - tau I < 0 decides nothing (never FAIL)."""
+    from proofs_check._check import Status
+    from proofs_check.exact import Dyadic, _eye, decide
+
+    L = Dyadic.from_float(-np.eye(2) * 1e-3)
+    tau = 2e-3
+    entry = ("alpha", 1, [L + _eye(2, tau)], [L - _eye(2, tau)])
+    assert decide(entry)[0] is Status.INCONCLUSIVE
+    far = Dyadic.from_float(np.eye(2) * 1.0)
+    assert decide(("alpha", 1, [far + _eye(2, tau)], [far - _eye(2, tau)]))[0] is Status.FAIL
+    near = Dyadic.from_float(-np.eye(2))
+    assert decide(("alpha", 1, [near + _eye(2, tau)], [near - _eye(2, tau)]))[0] is Status.PASS
