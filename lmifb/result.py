@@ -63,6 +63,9 @@ class Design:
     controller: RealizedController
     solver: SolverReport | None
     scaling: tuple[float, ...] | None
+    # ``"certificate": "parameter-dependent"``: the lmi block of results.json (X, M null), see
+    # lmifb/_pdlf_synthesis.py and docs/results-format.md
+    certificate: dict[str, Any] | None = None
 
     @property
     def gamma(self) -> float | None:
@@ -94,7 +97,7 @@ class Design:
                           "vertices": [_vertex_json(v) for v in self.augmented]},
             "gain": {"K": _m(self.K), "K1": _m(self.K1), "K2": _m(self.K2), "K3": _m(self.K3),
                      "source": "audit" if spec.mode == "audit" else "synthesized"},
-            "lmi": None if self.X is None else {
+            "lmi": self.certificate if self.X is None and self.certificate else None if self.X is None else {
                 "X": _m(self.X), "M": _m(self.M), "mu": self.mu, "gamma": self.gamma,
                 "epsilon": self.epsilon, "families": list(self.families),
                 "scaling": {"state_scale": list(self.scaling or ())}},
@@ -118,14 +121,15 @@ class Design:
         return cls(
             spec=spec, augmented=aug, K=_arr(g["K"], m, n_aug), K1=opt("K1", m, plant.q),
             K2=opt("K2", m, plant.q), K3=None if not k3_cols else opt("K3", m, m),
-            X=None if lmi is None else _arr(lmi["X"], n_aug, n_aug),
-            M=None if lmi is None else _arr(lmi["M"], m, n_aug),
+            X=None if lmi is None or lmi.get("X") is None else _arr(lmi["X"], n_aug, n_aug),
+            M=None if lmi is None or lmi.get("M") is None else _arr(lmi["M"], m, n_aug),
             mu=None if lmi is None else lmi["mu"], epsilon=None if lmi is None else lmi["epsilon"],
             families=tuple(lmi["families"]) if lmi else tuple(
                 (["hinf"] if spec.objective is Objective.HINF else []) + spec.region.families()),
             controller=_controller(doc["controller"]),
             solver=None if doc.get("solver") is None else SolverReport(**doc["solver"]),
-            scaling=None if lmi is None else tuple(lmi["scaling"]["state_scale"]))
+            scaling=None if lmi is None or lmi.get("X") is None else tuple(lmi["scaling"]["state_scale"]),
+            certificate=lmi if lmi is not None and lmi.get("X") is None else None)
 
 
 def plant_to_json(plant: PolytopicPlant) -> dict[str, Any]:

@@ -131,8 +131,9 @@ def parse_result(doc: dict[str, Any]) -> ResultData:
     X = M = None
     mu = gamma = None
     if lmi is not None:
-        X = _matrix(lmi.get("X"), n_aug, n_aug, "$.lmi.X")
-        M = _matrix(lmi.get("M"), m, n_aug, "$.lmi.M")
+        if lmi.get("certificate") != "parameter-dependent":   # else X, M are null (proofs_check.pdlf)
+            X = _matrix(lmi.get("X"), n_aug, n_aug, "$.lmi.X")
+            M = _matrix(lmi.get("M"), m, n_aug, "$.lmi.M")
         mu = _opt_float(lmi.get("mu"), "$.lmi.mu")
         gamma = _opt_float(lmi.get("gamma"), "$.lmi.gamma")
     reg = design.get("region") or {}

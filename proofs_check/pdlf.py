@@ -318,3 +318,36 @@ def verify_certificates(result: dict[str, Any], certificates: list[dict[str, Any
     scope = derive_scope(stored, design)
     data = dataclasses.replace(stored, vertices=scope.vertices, radii=scope.radii)
     return list(scope.checks) + check_certificates(data, certificates, stored.vertices, exact)
+
+
+def _coverage(data: ResultData, entries: list[dict[str, Any]]) -> Check:
+    """The entries of a parameter-dependent design prove its claims: stability, every region family of
+    ``design.region`` at least at its level, and ``||T||_inf < gamma`` (entry mu <= gamma^2, exact)."""
+    from fractions import Fraction
+
+    def covered(family: str, ok) -> bool:
+        return any(e.get("family") == family and ok(float(e.get("param", math.nan))) for e in entries)
+
+    reg, missing = data.region, []
+    if not covered("alpha", lambda a: a >= (reg.alpha or 0.0)):
+        missing.append(f"alpha >= {reg.alpha or 0.0}")
+    if reg.radius is not None and not covered("radius", lambda r: r <= reg.radius):
+        missing.append(f"radius <= {reg.radius}")
+    if reg.theta_deg is not None and not covered("theta", lambda t: t <= reg.theta_deg):
+        missing.append(f"theta <= {reg.theta_deg}")
+    gamma = data.gamma
+    if gamma is not None and not covered("hinf", lambda mu: Fraction(mu) <= Fraction(gamma) ** 2):
+        missing.append(f"hinf mu <= gamma^2 = {gamma * gamma}")
+    return Check.from_margin("pdlf.coverage", "pdlf", "the certificates cover every claim of the design",
+                             math.inf if not missing else -math.inf, 0.0, {"missing": missing})
+
+
+def check_document(data: ResultData, exact: bool = True) -> list[Check]:
+    """Family ``pdlf`` of a ``"certificate": "parameter-dependent"`` results document: the coverage of
+    the claims and every entry of ``lmi.parameter_dependent.entries`` at every vertex of the scope."""
+    from ._data import parse_result
+
+    lmi = data.raw.get("lmi") or {}
+    entries = list((lmi.get("parameter_dependent") or {}).get("entries") or [])
+    stored = parse_result(data.raw).vertices
+    return [_coverage(data, entries)] + check_certificates(data, entries, stored, exact)

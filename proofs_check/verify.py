@@ -77,7 +77,10 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
         ("equivalence", lambda: equivalence.check_equivalence(data)),
         ("limits", lambda: limits.check_limits(data)),
     ]
-    if data.X is None:
+    if (data.raw.get("lmi") or {}).get("certificate") == "parameter-dependent":
+        from . import pdlf
+        families.append(("pdlf", lambda: pdlf.check_document(data, exact)))
+    elif data.X is None:
         from . import lyapunov
         families.append(("lyapunov", lambda: lyapunov.check_lyapunov(data)))
     return families
@@ -99,6 +102,11 @@ def _scope_words(data: ResultData, scope: Scope, checks: list[Check]) -> str:
             + (", and in exact rational arithmetic" if any(c.family == "lmi-exact" for c in checks) else "")
             + "); they are affine in the plant matrices and share one X, so they hold on the convex hull "
             "of the vertices, which contains every plant of the scope.")
+    elif (data.raw.get("lmi") or {}).get("certificate") == "parameter-dependent":
+        parts.append("How: parameter-dependent Lyapunov certificates X(beta) = sum beta_i X_i with common "
+                     "multipliers (docs/proofs.md, 'Parameter-dependent certificates') were formed and proved "
+                     f"at all {len(data.vertices)} vertices by proofs_check.pdlf, covering the vertex radii; "
+                     "the extended LMIs are affine in the plant and in X(beta), so they hold on the polytope.")
     else:
         lyap = [c for c in checks if c.family == "lyapunov" and c.id.endswith(".region")]
         if lyap and lyap[0].passed:
