@@ -9,6 +9,7 @@ from typing import Any
 
 from reports._html import render_html
 from reports._pdf import render_pdf
+from reports.sweep import render_sweep_html
 
 
 def render_reports(result: dict[str, Any], html: bool = True, pdf: bool = True) -> dict[str, bytes]:
@@ -24,4 +25,4 @@ def render_reports(result: dict[str, Any], html: bool = True, pdf: bool = True) 
     return out
 
 
-__all__ = ["render_html", "render_pdf", "render_reports"]
+__all__ = ["render_html", "render_pdf", "render_reports", "render_sweep_html"]

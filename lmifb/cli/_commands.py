@@ -95,7 +95,39 @@ def main_parser() -> argparse.ArgumentParser:
     an.add_argument("source", metavar="design.json|results.json")
     an.add_argument("--json", action="store_true")
     an.add_argument("--starts", type=int, default=32, metavar="N", help="Sobol starts (default 32)")
+    _sweep_arguments(sub.add_parser(
+        "sweep", help="trade-off sweep: every point designed and certified (sweep.json, sweep.html)",
+        description="Design and certify one design file over a grid of regions, feedback kinds and "
+                    "uncertainty widths. Ranges are a:b:n (n points, ends included) or lists a,b,c. "
+                    "Exit 0 when every point has a definite outcome (certified or refused), 3 when a "
+                    "point is inconclusive or was lost, 2 on bad usage, 4 when the outputs cannot be "
+                    "written."))
     return p
+
+
+def _sweep_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("design")
+    p.add_argument("--alpha", metavar="A:B:N", help="decay rates alpha of the region")
+    p.add_argument("--radius", metavar="A:B:N", help="disk radii r of the region")
+    p.add_argument("--theta", metavar="A:B:N", help="sector half-angles theta (degrees)")
+    p.add_argument("--feedback", metavar="KINDS", help="comma-separated: position,velocity,state")
+    p.add_argument("--scale-uncertainty", metavar="A:B:N",
+                   help="scale every parameter interval about its centre by these factors")
+    p.add_argument("--bisect-uncertainty", action="store_true",
+                   help="for every combination of the other axes, the largest certified scale")
+    p.add_argument("--bisect-max", type=float, default=4.0, metavar="S",
+                   help="upper end of the bisection on the scale (default 4)")
+    p.add_argument("--bisect-steps", type=int, default=6, metavar="N", help="bisection steps (default 6)")
+    p.add_argument("--simulate", action="store_true", help="run the design's simulations at every point "
+                   "(peak input per point)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+                   help="local worker processes (1: sequential; default: the number of CPUs)")
+    p.add_argument("--dask", metavar="ADDRESS", help="run the points on a Dask distributed cluster at "
+                   "ADDRESS ('local' starts a LocalCluster with 2 workers); needs lmifb[dask]")
+    p.add_argument("--out", help="output folder (default lmifb-out/<design>-sweep)")
+    p.add_argument("--no-html", action="store_true", help="do not write sweep.html")
+    p.add_argument("--json", action="store_true", help="one JSON line on stdout")
+    p.add_argument("--quiet", action="store_true")
 
 
 def verify_main(argv: list[str] | None = None) -> int:
@@ -109,11 +141,12 @@ def verify_main(argv: list[str] | None = None) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``lmifb``."""
     args = main_parser().parse_args(argv)
-    from . import _analyze, _run
+    from . import _analyze, _run, _sweep
 
     handler = {"run": _run.run_verify, "design": _run.run_design, "verify": _run.run_reverify,
                "report": _run.run_report, "schema": _run.run_schema, "example": _run.run_example,
-               "simulate": _run.run_simulate, "analyze": _analyze.run_analyze}[args.command]
+               "simulate": _run.run_simulate, "analyze": _analyze.run_analyze,
+               "sweep": _sweep.run_sweep}[args.command]
     return _guarded(handler, args)
 
 
