@@ -498,10 +498,15 @@ def _exact_residual(base: np.ndarray, rows: _Rows, V: np.ndarray, w: float, sign
     return parts[0] + 1j * parts[1], np.hypot(bounds[0], bounds[1])
 
 
-def _newton_step(f1, f2, scale):
+def _newton_step(f, f1, f2, scale):
+    """Newton step on f (a gradient step of length ``scale`` where f is not concave); 0 where the
+    predicted gain f1^2 / (2 |f2|) is below 1e-13 f (the value is then settled; the location is
+    refined by the direct evaluation of :func:`_polished_bound`)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         step = np.where(f2 < 0, -f1 / f2, np.sign(f1) * scale)
-    return np.minimum(np.maximum(np.where(np.isfinite(step), step, 0.0), -scale), scale)
+        settled = (f2 < 0) & (f1 * f1 <= -2e-13 * f * f2)
+    step = np.where(settled | ~np.isfinite(step), 0.0, step)
+    return np.minimum(np.maximum(step, -scale), scale)
 
 
 def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
@@ -510,8 +515,9 @@ def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
     cut by 4 and retried; returns the best frequency seen from each start and its (search) value."""
     f, f1, f2 = ev.f_derivatives(w0)
     w, best_f = w0.copy(), np.where(np.isfinite(f), f, -np.inf)
-    step = _newton_step(f1, f2, scale)
+    step = _newton_step(f, f1, f2, scale)
     active = np.flatnonzero(np.abs(step) > 1e-10 * scale)
+    cuts = np.zeros(w0.size, int)
     for _ in range(_NEWTON_STEPS):
         if active.size == 0:
             break
@@ -519,10 +525,11 @@ def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
         fn, f1n, f2n = ev.f_derivatives(wn)
         up = np.isfinite(fn) & (fn > best_f[active])
         acc, rej = active[up], active[~up]
-        w[acc], best_f[acc] = wn[up], fn[up]
-        step[acc] = _newton_step(f1n[up], f2n[up], scale[acc])
+        w[acc], best_f[acc], cuts[acc] = wn[up], fn[up], 0
+        step[acc] = _newton_step(fn[up], f1n[up], f2n[up], scale[acc])
         step[rej] *= 0.25
-        active = active[np.abs(step[active]) > 1e-10 * scale[active]]
+        cuts[rej] += 1
+        active = active[(np.abs(step[active]) > 1e-10 * scale[active]) & (cuts[active] < 4)]
     return w, best_f
 
 
