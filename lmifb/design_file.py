@@ -184,6 +184,9 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
         problems.append(("$.limits.u_max", f"expected {plant.m} values (one per input), got {len(u_max)}"))
     problems += _limit_set_problems(limits, plant, objective)
     gain, gain_source = _gain(doc.get("gain"), plant, feedback, problems)
+    if gain is not None and doc.get("certificate") == "parameter-dependent":
+        problems.append(("$.certificate", "'parameter-dependent' is a synthesis certificate; a given gain "
+                                          "is analysed with 'lmifb analyze' instead"))
     sims = tuple(doc.get("simulations") or ())
     problems += _simulation_problems(list(sims), plant, u_max is not None)
     if problems:
@@ -196,7 +199,8 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
                       else float(limits["disturbance_energy"]),
                       solver=SolverOptions(**(doc.get("solver") or {})), gain=gain,
                       gain_source=gain_source, simulations=sims, description=doc.get("description", ""),
-                      scope=_scope(doc), max_vertices=max_vertices)
+                      scope=_scope(doc), max_vertices=max_vertices,
+                      certificate=doc.get("certificate", "common"))
 
 
 def _limit_set_problems(limits: Mapping[str, Any], plant: PolytopicPlant, objective: Objective

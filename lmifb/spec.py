@@ -94,6 +94,7 @@ class DesignSpec:
     scope: Scope | None = None          # None: the plant's (box for a parametric plant, else polytope)
     max_vertices: int = DEFAULT_MAX_VERTICES
     source_sha256: str | None = None    # of the canonical design.json; None when built from Python objects
+    certificate: str = "common"         # "common" (Theorems 1-2) | "parameter-dependent" (docs/proofs.md)
 
     def __post_init__(self) -> None:
         own = self.plant.parametric.scope if self.plant.parametric is not None else Scope.POLYTOPE

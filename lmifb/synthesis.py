@@ -20,6 +20,7 @@ import numpy as np
 
 from ._controllability import check_preconditions
 from ._farkas import certificate_document, find_certificate
+from ._pdlf_synthesis import synthesize_parameter_dependent
 from ._problem import LmiProblem, RawSolution, performance_scale, riccati_scaling, riccati_transform
 from .augment import augment
 from .errors import InfeasibleError, SolverError
@@ -85,10 +86,11 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
                           total_time_s=time.perf_counter() - t0, objective_value=raw.objective_value,
                           self_check_max_eig=worst, note=note)
-    return Design(spec=spec, augmented=design_vertices, K=K, K1=K1, K2=K2, K3=K3, X=raw.X, M=raw.M,
-                  mu=raw.mu, epsilon=spec.solver.epsilon, families=tuple(families),
-                  controller=realize(K, spec.plant, spec.feedback), solver=report,
-                  scaling=tuple(float(x) for x in problem.t))
+    common = Design(spec=spec, augmented=design_vertices, K=K, K1=K1, K2=K2, K3=K3, X=raw.X, M=raw.M,
+                    mu=raw.mu, epsilon=spec.solver.epsilon, families=tuple(families),
+                    controller=realize(K, spec.plant, spec.feedback), solver=report,
+                    scaling=tuple(float(x) for x in problem.t))
+    return common if spec.certificate == "common" else synthesize_parameter_dependent(spec, common, name)
 
 
 def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
