@@ -21,13 +21,19 @@ from _adv_common import (checker_vertices, evaluate, one_mass, parametric, posit
                          position_loop_abscissa, scoped_document)
 from _fixtures import make_result
 
-from proofs_check import verify
+from proofs_check import verify as _verify_full
 from proofs_check._check import Verdict
 from proofs_check._data import ResultFormatError
 from proofs_check._interval import Interval, exp, power
 from proofs_check.scope import canonical_sha256
 
 mpmath.mp.prec = 200
+
+
+def verify(doc, **kw):
+    """proofs_check.verify with a smaller simplex grid (sampled evidence only; keeps the suite fast)."""
+    kw.setdefault("grid_points", 200)
+    return _verify_full(doc, **kw)
 
 
 def _not_certified(call) -> bool:
@@ -348,3 +354,53 @@ def test_report_does_not_print_a_forged_affinity_flag():
     row = html[html.index("matrices affine in it"):]
     row = row[:row.index("</tbody>")]
     assert ">yes<" not in row
+
+
+# ================================================================ 13. a negative gamma is certified
+@functools.lru_cache(maxsize=1)
+def _hinf_doc() -> dict:
+    return make_result([one_mass(2.0, 0.6), one_mass(3.0, 0.6)], "position", alpha=0.1, hinf=True)
+
+
+def test_premise_negative_gamma_claim_is_false():
+    doc = _hinf_doc()
+    K = np.array(doc["gain"]["K"])
+    assert position_hinf(K, one_mass(2.0, 0.6), 400) > 0 > -doc["lmi"]["gamma"]   # a norm is >= 0
+
+
+@pytest.mark.xfail(strict=True, reason="lmi.gamma < 0 is accepted: hinf.v* certify '||T||_inf < gamma' "
+                                       "for gamma = -0.054 (LMI (12) is checked at gamma**2)")
+def test_negative_gamma_is_not_certified():
+    doc = copy.deepcopy(_hinf_doc())
+    doc["lmi"]["gamma"] = -doc["lmi"]["gamma"]
+    assert _not_certified(lambda: verify(doc, exact=False))
+
+
+# ================================================================ 14. --design binding ignores the audited gain
+_V3, _V4 = one_mass(2.0, 0.6), one_mass(3.0, 0.6)
+_AUDIT_K = [[100.0, -50.0, 0.0]]          # the gain the design file asks to audit
+_AUDIT_DESIGN = {"schema": "lmifb/design/v1", "name": "adv-audit",
+                 "plant": {"vertices": [{k: _V3[k].tolist() for k in "ABH"},
+                                        {k: _V4[k].tolist() for k in "ABH"}], "positions": 1},
+                 "output": {"C": [[1, 0]], "D": [[0.1]], "G": [[0]]},
+                 "feedback": "position", "region": {"alpha": 0.1, "radius": None, "theta_deg": None},
+                 "objective": "feasible", "gain": {"K": _AUDIT_K}}
+
+
+@functools.lru_cache(maxsize=1)
+def _audit_swap() -> dict:
+    """An audit results document for *another* (good) gain, carrying the design's sha256."""
+    good = np.array(make_result([_V3, _V4], "position", alpha=0.1)["gain"]["K"])
+    doc = make_result([_V3, _V4], "position", alpha=0.1, K=good)
+    doc["design"]["source_sha256"] = canonical_sha256(_AUDIT_DESIGN)
+    return doc
+
+
+def test_premise_audited_gain_is_unstable():
+    assert position_loop_abscissa(np.array(_AUDIT_K), _V3["A"], _V3["B"]) > 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="scope.binding checks sha256, feedback and region but not the "
+                                       "audited gain: another K is certified as 'made from the design'")
+def test_design_binding_covers_the_audited_gain():
+    assert verify(_audit_swap(), exact=False, design=_AUDIT_DESIGN).verdict is not Verdict.CERTIFIED
