@@ -46,7 +46,9 @@ def plant_from_json(pj: dict[str, Any]) -> PolytopicPlant:
                           state_names=tuple(names["states"]), input_names=tuple(names["inputs"]),
                           disturbance_names=tuple(names["disturbances"]),
                           output_names=tuple(names["outputs"]),
-                          parametric=_parametric(pj.get("parametric"), (n, q, m, p, ny), len(verts)))
+                          parametric=_parametric(pj.get("parametric"), (n, q, m, p, ny), len(verts)),
+                          units={k: tuple(v) for k, v in (pj.get("units") or {}).items() if v is not None},
+                          positions_inferred=bool(pj.get("positions_inferred", False)))
 
 
 def _parametric(par: dict[str, Any] | None, dims: tuple[int, int, int, int, int], count: int

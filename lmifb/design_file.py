@@ -112,9 +112,29 @@ def schema_problems(doc: Any) -> list[tuple[str, str]]:
     validator = jsonschema.Draft202012Validator(schema("design"))
     problems = []
     for err in validator.iter_errors(doc):
-        leaf = sorted(err.context, key=lambda e: len(e.absolute_path))[-1] if err.context else err
-        problems.append((_json_path(leaf.absolute_path), _short(leaf)))
+        problems += _problems_of(err)
     return sorted(set(problems))
+
+
+def _problems_of(err: Any) -> list[tuple[str, str]]:
+    """One schema error as problems: a ``oneOf`` that no alternative matches even in type says what is
+    expected (its ``title``: "a number or {"min": ..., "max": ...}"), not the last alternative's
+    complaint; an unknown key of a simulation scenario is named at its own path, as
+    :mod:`lmifb.scenarios` does."""
+    leaf = sorted(err.context, key=lambda e: len(e.absolute_path))[-1] if err.context else err
+    where = _json_path(err.absolute_path)
+    if err.validator == "oneOf" and "title" in err.schema and len(leaf.absolute_path) == len(err.absolute_path):
+        return [(where, f"must be {err.schema['title']}, got {_shown(err.instance)}")]
+    if err.validator == "additionalProperties" and where.startswith("$.simulations") and err.validator_value is False:
+        allowed = ", ".join(err.schema.get("properties", {}))
+        extra = [key for key in err.instance if key not in err.schema.get("properties", {})]
+        return [(f"{where}.{key}", f"unknown key (allowed: {allowed})") for key in extra]
+    return [(_json_path(leaf.absolute_path), _short(leaf))]
+
+
+def _shown(value: Any) -> str:
+    text = json.dumps(value)
+    return text if len(text) < 80 else text[:77] + "..."
 
 
 def _short(err: Any) -> str:
@@ -255,8 +275,11 @@ def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None, scope:
     names = dict(raw.get("names") or {})
     if output and output.get("names") is not None:
         names["outputs"] = output["names"]
+    units = dict(raw.get("units") or {})
+    if output and output.get("units") is not None:
+        units["outputs"] = output["units"]
     if "vertices" in raw:
-        return _vertex_plant(raw, output, names)
+        return _vertex_plant(raw, output, names, units)
     params, problems = parse_parameters(raw.get("parameters") or {})
     known = set(params) | set(raw.get("parameters") or {})   # a bad interval is reported once
     compiled, sources = {}, {}
@@ -280,7 +303,8 @@ def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None, scope:
     form = build_parametric(params, compiled, sources, shapes, scope=scope, max_vertices=max_vertices,
                             positions=raw.get("positions"))
     verts = [v.as_dict() for v in polytope_vertices(form)]
-    return plant_from_vertices(verts, positions=raw.get("positions"), names=names, parametric=form)
+    return plant_from_vertices(verts, positions=raw.get("positions"), names=names, parametric=form,
+                               units=units)
 
 
 def _shapes(compiled: dict[str, list[list[Any]]], positions: Any, problems: list[tuple[str, str]]
@@ -307,7 +331,7 @@ def _shapes(compiled: dict[str, list[list[Any]]], positions: Any, problems: list
 
 
 def _vertex_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None,
-                  names: dict[str, Any]) -> PolytopicPlant:
+                  names: dict[str, Any], units: dict[str, Any]) -> PolytopicPlant:
     out = dict(output or {})
     problems = []
     for key in ("C", "D", "G"):
@@ -328,7 +352,7 @@ def _vertex_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None,
     shapes = {len(v["A"]) for v in verts}
     if len(shapes) > 1:
         raise DesignFileError([("$.plant.vertices", f"vertices have different sizes: {sorted(shapes)}")])
-    return plant_from_vertices(verts, positions=raw.get("positions"), names=names)
+    return plant_from_vertices(verts, positions=raw.get("positions"), names=names, units=units)
 
 
 __all__ = ["DESIGN_SCHEMA", "canonical_sha256", "load_design", "parse_json_text", "read_json_file", "schema",

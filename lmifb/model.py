@@ -148,6 +148,9 @@ class PolytopicPlant:
     disturbance_names: tuple[str, ...]
     output_names: tuple[str, ...]
     parametric: ParametricForm | None = None
+    # design.json plant.units: "states" / "inputs" / "disturbances" / "outputs" -> one unit per entry
+    units: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    positions_inferred: bool = False   # q = n/2 because plant.positions was not given
 
     @property
     def n(self) -> int:
@@ -228,11 +231,13 @@ def _names(given: Sequence[str] | None, prefix: str, count: int, where: str) -> 
 
 def plant_from_vertices(vertices: Sequence[Mapping[str, Any]], positions: int | None = None,
                         names: Mapping[str, Sequence[str]] | None = None,
-                        parametric: ParametricForm | None = None) -> PolytopicPlant:
+                        parametric: ParametricForm | None = None,
+                        units: Mapping[str, Sequence[str]] | None = None) -> PolytopicPlant:
     """Validated plant from explicit vertices ``{"A", "B", "H"?, "C"?, "D"?, "G"?}`` (numbers only).
 
     Missing ``H`` means no disturbance (``p = 0``); missing ``C`` means no performance output.
-    ``positions`` is ``q`` (default ``n / 2``).
+    ``positions`` is ``q`` (default ``n / 2``, recorded as ``positions_inferred``). ``units`` maps
+    ``states``/``inputs``/``disturbances``/``outputs`` to one unit string per entry (each optional).
     """
     if not vertices:
         raise DesignFileError([("$.plant.vertices", "at least one vertex is required")])
@@ -259,7 +264,18 @@ def plant_from_vertices(vertices: Sequence[Mapping[str, Any]], positions: int | 
         input_names=_names(names.get("inputs"), "u", m, "$.plant.names.inputs"),
         disturbance_names=_names(names.get("disturbances"), "w", p, "$.plant.names.disturbances"),
         output_names=_names(names.get("outputs"), "y", ny, "$.output.names"),
-        parametric=parametric)
+        parametric=parametric, units=_units(units or {}, {"states": n, "inputs": m, "disturbances": p,
+                                                           "outputs": ny}),
+        positions_inferred=positions is None)
+
+
+def _units(given: Mapping[str, Sequence[str]], counts: Mapping[str, int]) -> dict[str, tuple[str, ...]]:
+    problems = [("$.output.units" if key == "outputs" else f"$.plant.units.{key}",
+                 f"expected {counts[key]} units (one per entry), got {len(value)}")
+                for key, value in given.items() if key in counts and len(value) != counts[key]]
+    if problems:
+        raise DesignFileError(problems)
+    return {key: tuple(str(u) for u in value) for key, value in given.items() if key in counts}
 
 
 def _vertex(v: Mapping[str, Any], i: int, n: int, m: int, p: int, ny: int) -> PlantVertex:

@@ -139,6 +139,9 @@ def plant_to_json(plant: PolytopicPlant) -> dict[str, Any]:
         "n": plant.n, "q": plant.q, "m": plant.m, "p": plant.p, "ny": plant.ny,
         "names": {"states": list(plant.state_names), "inputs": list(plant.input_names),
                   "disturbances": list(plant.disturbance_names), "outputs": list(plant.output_names)},
+        "units": {key: (list(plant.units[key]) if key in plant.units else None)
+                  for key in ("states", "inputs", "disturbances", "outputs")},
+        "positions_inferred": plant.positions_inferred,
         "vertices": [_vertex_json(v) for v in plant.vertices],
         "S": plant.S.tolist(), "E": np.asarray(plant.E).tolist(), "canonical": plant.canonical,
         "parametric": None if par is None else parametric_to_json(par)}

@@ -25,6 +25,7 @@ from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, infeasible_message, outcome_of
 from ._outputs import MANIFEST, write_file_atomically, write_output_folder
 from ._solvers import unavailable
+from ._traces import TRACES_FILE, split_traces
 
 _DESIGN_FAILURES = (LmifbError, DeadlineExceeded)
 
@@ -86,6 +87,9 @@ def load_and_design(path: str, solver: str | None, timeout: float | None) -> tup
     here, before any work: a solver that is not installed is bad input, not an inconclusive solve.
     """
     spec = load_design(path)
+    if spec.plant.positions_inferred:
+        _log(f"{path}: note: positions not given: inferred q = {spec.plant.q} from n = {spec.plant.n} states "
+             f"(the first {spec.plant.q} are positions d); set plant.positions to say so")
     problem = None if solver or spec.gain is not None else unavailable(spec.solver.name)
     if problem:
         raise DesignFileError([("$.solver.name", problem)], path)
@@ -111,8 +115,12 @@ def simulate_all(doc: dict[str, Any]) -> list[dict[str, Any]] | None:
 
 
 def render_files(doc: dict[str, Any], html: bool, pdf: bool) -> dict[str, bytes]:
-    files = {"results.json": (json.dumps(doc, indent=1, allow_nan=False) + "\n").encode(),
+    """Every file of an output folder; the simulation traces go to simulations.npz, not results.json."""
+    slim, traces = split_traces(doc)
+    files = {"results.json": (json.dumps(slim, indent=1, allow_nan=False) + "\n").encode(),
              "controller.mat": controller_mat(doc)}
+    if traces is not None:
+        files[TRACES_FILE] = traces
     if html or pdf:
         import reports
 
@@ -153,7 +161,7 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
     for cid in cert["inconclusive"]:
         lines.append(f"  INCONCLUSIVE: {cid}")
     if out is not None:
-        names = ["results.json", "controller.mat"] + [f for f, on in (
+        names = ["results.json", "controller.mat"] + ([TRACES_FILE] if doc.get("simulations") else []) + [f for f, on in (
             ("report.html", "html" in outputs), ("report.pdf", "pdf" in outputs)) if on]
         lines.append(f"  outputs: {out}/ ({', '.join(names)})")
     return "\n".join(lines)
@@ -201,7 +209,8 @@ def run_verify(args: Any) -> int:
             doc["simulations"] = simulate_all(doc)
         except DesignFileError as exc:   # a scenario that does not fit the designed loop
             return _design_failed(args, exc, source)
-    doc["certificate"] = certify(doc, _design_document(source))
+    # certified as written: the traces go to simulations.npz, the checker reads the stored metrics
+    doc["certificate"] = certify(split_traces(doc)[0], _design_document(source))
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name))
 
 
@@ -308,6 +317,13 @@ def run_report(args: Any) -> int:
         else:                                   # a verdict is rendered only after re-deriving it
             doc["certificate"] = certify(doc)
     except proofs_check.ResultFormatError as exc:
+        _log(f"{args.results}: {exc}")
+        return exit_code(Outcome.BAD_INPUT)
+    from reports.traces import TracesError, attach_traces
+
+    try:                                        # the figures need the traces of simulations.npz
+        doc = attach_traces(doc, Path(args.results).parent)
+    except TracesError as exc:
         _log(f"{args.results}: {exc}")
         return exit_code(Outcome.BAD_INPUT)
     out = Path(args.out) if args.out else Path(args.results).parent
