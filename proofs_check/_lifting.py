@@ -119,9 +119,10 @@ class Lifter:
             if not names_used(node.right) & set(self.interval_names):
                 a, da = self._walk(node.left)
                 return ("mul", a, ("const", Interval.point(1.0) / enclose(node.right, self.box))), da
+            left = self._walk(node.left)       # left to right: the numerator's atoms come first
             recip = self._lift(node.right, "recip:" + ast.dump(node.right),
                                f"1/({ast.unparse(node.right)})", reciprocal=True)
-            return self._product(node, self._walk(node.left), recip)
+            return self._product(node, left, recip)
         if isinstance(node.right, ast.Constant) and names_used(node.left) & set(self.interval_names):
             if _literal(node.right) == 1.0:
                 return self._walk(node.left)
