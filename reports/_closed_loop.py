@@ -87,12 +87,54 @@ def vertex_eigenvalues(loops: list[dict[str, np.ndarray]]) -> list[np.ndarray]:
     return [np.linalg.eigvals(loop["A"]) if loop["A"].size else np.zeros(0) for loop in loops]
 
 
-def frequency_grid(loops: list[dict[str, np.ndarray]], points: int = 400) -> np.ndarray:
-    """Log-spaced frequencies (rad/s) one decade around the closed-loop eigenvalue magnitudes."""
-    mags = np.concatenate([np.abs(e) for e in vertex_eigenvalues(loops)] + [np.zeros(0)])
-    mags = mags[mags > 1e-9]
-    low, high = (mags.min(), mags.max()) if mags.size else (1.0, 1.0)
-    return np.logspace(np.floor(np.log10(low)) - 1, np.ceil(np.log10(high)) + 1, points)
+def frequency_grid(loops: list[dict[str, np.ndarray]], points: int = 200,
+                   extra: list[float] | tuple[float, ...] = ()) -> np.ndarray:
+    """Frequencies (rad/s) for the σ plot: DC, then log-spaced around the eigenvalue magnitudes.
+
+    The grid starts at ``ω = 0``, spans one decade below and above the closed-loop eigenvalue
+    magnitudes (and below every frequency of ``extra``), and contains the damped frequencies
+    ``|Im λ|`` of the eigenvalues (where lightly damped resonances peak) and every frequency of
+    ``extra`` exactly (the certificate's peak frequencies), sorted and without duplicates.
+    """
+    eigs = np.concatenate([*vertex_eigenvalues(loops), np.zeros(0)])
+    mags = np.abs(eigs)
+    wanted = np.asarray([float(w) for w in extra if np.isfinite(w) and w > 0.0])
+    positive = np.concatenate([mags[mags > 1e-9], wanted])
+    low, high = (positive.min(), positive.max()) if positive.size else (1.0, 1.0)
+    base = np.logspace(np.floor(np.log10(low)) - 1, np.ceil(np.log10(high)) + 1, points)
+    resonances = np.abs(eigs.imag)
+    resonances = resonances[(resonances > base[0]) & (resonances < base[-1])]
+    return np.unique(np.concatenate([[0.0], base, resonances, wanted]))
+
+
+def structural_floor(result: dict[str, Any]) -> float | None:
+    """Lower bound on γ for velocity feedback: the largest open-loop DC gain over the vertices.
+
+    With velocity feedback the integrator ``z' = -u`` forces ``u = 0`` at DC, so the closed loop's DC
+    gain ``w -> y`` is the plant's, :math:`G_i - C_i A_i^{-1} H_i` (``A_i`` is invertible, Remark 3),
+    and no gain can bring the H-infinity norm below :math:`\\max_i \\bar\\sigma(G_i - C_i A_i^{-1} H_i)`.
+
+    Returns
+    -------
+    float or None
+        None unless the design uses velocity feedback and has ``p > 0`` and ``ny > 0`` (or an ``A_i``
+        is singular).
+    """
+    plant = result.get("plant") or {}
+    kind = (result.get("design") or {}).get("feedback")
+    n, p, ny = (int(plant.get(k, 0)) for k in ("n", "p", "ny"))
+    if kind != "velocity" or p == 0 or ny == 0:
+        return None
+    worst = 0.0
+    for vertex in plant.get("vertices") or []:
+        A, H = _matrix(vertex["A"], n, n), _matrix(vertex["H"], n, p)
+        C, G = _matrix(vertex["C"], ny, n), _matrix(vertex["G"], ny, p)
+        try:
+            dc = G - C @ np.linalg.solve(A, H)
+        except np.linalg.LinAlgError:
+            return None
+        worst = max(worst, float(np.linalg.norm(dc, 2)))
+    return worst
 
 
 def sigma_max(loop: dict[str, np.ndarray], omega: np.ndarray) -> np.ndarray:

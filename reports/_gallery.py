@@ -39,10 +39,13 @@ def report_figures(result: dict[str, Any]) -> tuple[list[tuple[str, Any]], list[
         notes.append("No σ plot: the plant has no disturbance input (p = 0) or no performance "
                      "output (ny = 0), so there is no w → y transfer.")
     else:
-        found.append(("Largest singular value of the design closed loop w → y at each vertex "
-                      "versus frequency; the dashed line is the design bound γ (Theorem 1).", sigma))
+        found.append((figures.sigma_caption(result), sigma))
     if result.get("simulations"):
         found.extend(_simulation_figures(result))
+    else:
+        from reports import _responses
+
+        found.extend(_responses.default_response_figures(result))
     return found, notes
 
 
@@ -67,24 +70,25 @@ def close_all(found: list[tuple[str, Any]]) -> None:
         figures.close(fig)
 
 
-def rendered_figures(result: dict[str, Any], svg: bool, png: bool
+def rendered_figures(result: dict[str, Any], svg: bool = False, png: bool = True
                      ) -> tuple[list[dict[str, Any]], list[str]]:
-    """Build every figure once and serialize it to SVG and/or PNG (150 dpi).
+    """Build every figure once and draw it once, as a PNG at the PDF's printed resolution.
 
-    Returns ``([{"caption", "svg", "png", "aspect"}], notes)``; the figures are closed.
+    Both renderers use that one raster (the HTML embeds it as a ``data:`` URI), so each figure is
+    drawn by Agg exactly once, whichever reports are asked for; ``svg`` and ``png`` are accepted for
+    compatibility with callers that name the renderers and change nothing.
+
+    Returns ``([{"caption", "png", "aspect", "width_px"}], notes)``; the figures are closed.
     """
+    del svg, png
     found, notes = report_figures(result)
     out = []
     try:
         for caption, fig in found:
-            svg_text = figures.figure_to_svg(fig) if svg else None
-            if svg:
-                # the layout was solved by the first save; freeze it so the second one does not
-                # re-run the (expensive) constrained-layout solver
-                fig.set_layout_engine("none")
-            out.append({"caption": caption, "svg": svg_text,
-                        "png": figures.figure_to_png(fig, 150) if png else None,
-                        "aspect": fig.get_figheight() / fig.get_figwidth()})
+            dpi = figures.raster_dpi(fig)
+            out.append({"caption": caption, "png": figures.figure_to_png(fig, dpi),
+                        "aspect": fig.get_figheight() / fig.get_figwidth(),
+                        "width_px": round(fig.get_figwidth() * dpi)})
     finally:
         close_all(found)
     return out, notes

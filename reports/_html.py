@@ -1,13 +1,14 @@
 """Self-contained HTML rendering of a results document (``docs/results-format.md``).
 
-One HTML string: inline CSS, figures as inline SVG, no scripts and no external URLs. Every piece
-of text that comes from the document is escaped by Jinja2's autoescape; the only markup inserted
-unescaped is the SVG that matplotlib wrote. Equation numbers refer to the paper in
+One HTML string: inline CSS, figures as PNG ``data:`` URIs (the same raster the PDF prints, so each
+figure is drawn once), no scripts and no external URLs. Every piece of text that comes from the
+document is escaped by Jinja2's autoescape; nothing is inserted unescaped. Equation numbers refer to the paper in
 ``../shared/paper/``.
 """
 
 from __future__ import annotations
 
+import base64
 import re
 from typing import Any
 
@@ -61,10 +62,13 @@ def render_html(result: dict[str, Any], rendered: tuple[list[dict[str, Any]], li
     Returns
     -------
     str
-        HTML with inline CSS and inline SVG figures; no scripts, no external resources.
+        HTML with inline CSS and PNG figures as ``data:`` URIs; no scripts, no external resources.
     """
     view = _content.build(result)
-    found, notes = rendered or _gallery.rendered_figures(result, svg=True, png=False)
-    svgs = [{"caption": f["caption"], "svg": scoped_svg(f["svg"], f"f{i}-")} for i, f in enumerate(found)]
+    found, notes = rendered or _gallery.rendered_figures(result)
+    images = [{"caption": f["caption"], "id": f"figure-{i + 1}", "width": f["width_px"],
+               "height": round(f["width_px"] * f["aspect"]),
+               "src": "data:image/png;base64," + base64.b64encode(f["png"]).decode("ascii")}
+              for i, f in enumerate(found)]
     template = _environment().get_template("report.html.j2")
-    return template.render(view=view, figures=svgs, figure_notes=notes)
+    return template.render(view=view, figures=images, figure_notes=notes)

@@ -230,7 +230,7 @@ def render_pdf(result: dict[str, Any], rendered: tuple[list[dict[str, Any]], lis
         The PDF file: the same sections as :func:`reports.render_html`, figures as PNG.
     """
     view = _content.build(result)
-    found, notes = rendered or _gallery.rendered_figures(result, svg=False, png=True)
+    found, notes = rendered or _gallery.rendered_figures(result)
     pngs = [(f["caption"], f["png"], f["aspect"]) for f in found]
     h = view["header"]
     pdf = _document(f"{h['verdict']} — {h['name']}", f"lmifb design report · {h['name']} · {h['verdict']}")

@@ -25,6 +25,19 @@ _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
 _REGION_COLOUR = "#2e7d32"
 
 
+_STYLE = {"font.family": "DejaVu Sans", "font.size": 9, "svg.fonttype": "none",
+          "axes.spines.top": False, "axes.spines.right": False, "svg.hashsalt": "lmifb-report"}
+#: Pixel width of a raster figure: the PDF prints figures 165 mm wide, ~130 px per inch there.
+RASTER_WIDTH_PX = 840
+
+
+def _style() -> None:
+    """The report's matplotlib style (fonts, spines), set once on the global rcParams."""
+    import matplotlib
+
+    matplotlib.rcParams.update(_STYLE)
+
+
 def _pyplot():
     """Import pyplot with the non-interactive Agg backend and the report's style."""
     import matplotlib
@@ -32,10 +45,58 @@ def _pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    plt.rcParams.update({"font.family": "DejaVu Sans", "font.size": 9, "svg.fonttype": "none",
-                         "axes.spines.top": False, "axes.spines.right": False,
-                         "svg.hashsalt": "lmifb-report"})
+    _style()
     return plt
+
+
+def new_figure(width: float, height: float, margins: tuple[float, float, float, float]
+               ) -> tuple[Figure, Any]:
+    """An Agg figure (no pyplot, no layout engine) with one axes placed at fixed margins.
+
+    ``margins`` are ``(left, right, bottom, top)`` in inches; fixed margins avoid the cost of a
+    layout solver, and the legends are placed outside the axes so they never cover the data.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    _style()
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)
+    left, right, bottom, top = margins
+    ax = fig.add_axes((left / width, bottom / height, 1.0 - (left + right) / width,
+                       1.0 - (bottom + top) / height))
+    return fig, ax
+
+
+def stacked_figure(rows: int, row_height: float = 1.6, width: float = 7.0,
+                   margins: tuple[float, float, float, float] = (0.8, 2.15, 0.5, 0.35)
+                   ) -> tuple[Figure, list[Any]]:
+    """An Agg figure with ``rows`` stacked axes sharing the time axis, at fixed margins (inches)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    _style()
+    left, right, bottom, top = margins
+    gap = 0.22
+    height = bottom + top + rows * row_height + (rows - 1) * gap
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)
+    axes: list[Any] = []
+    for k in range(rows):
+        y = bottom + (rows - 1 - k) * (row_height + gap)
+        axes.append(fig.add_axes((left / width, y / height, 1.0 - (left + right) / width,
+                                  row_height / height), sharex=axes[0] if axes else None))
+    for ax in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+    return fig, axes
+
+
+def outside_legend(ax, **kwargs: Any) -> None:
+    """A legend to the right of the axes (never over the data); nothing when there is no label."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                  frameon=False, fontsize=7.5, **kwargs)
 
 
 def _clip(polygon: list[tuple[float, float]], a: float, b: float, c: float):
@@ -127,15 +188,15 @@ def pole_map(result: dict[str, Any]) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
-        Region shaded in green, ~500-point polytope eigenvalue cloud in grey, one marker per vertex.
+        Region shaded in green, ~500-point polytope eigenvalue cloud in grey, one marker per vertex,
+        the legend to the right of the axes.
     """
-    plt = _pyplot()
     loops = _closed_loop.closed_loops(result)
     vertex_eigs = _closed_loop.vertex_eigenvalues(loops)
     cloud = _closed_loop.polytope_eigenvalues(loops)
     region = result["design"].get("region") or {}
     box = _plot_box(np.concatenate([cloud, *vertex_eigs]), region)
-    fig, ax = plt.subplots(figsize=(6.8, 4.6), layout="constrained")
+    fig, ax = new_figure(7.0, 4.6, (0.75, 1.95, 0.55, 0.35))
     polygon = region_polygon(region, box)
     if polygon:
         xs, ys = zip(*polygon, strict=True)
@@ -148,17 +209,35 @@ def pole_map(result: dict[str, Any]) -> Figure:
            title="Closed-loop eigenvalues and the region S(α, r, θ)")
     if abs((box[3] - box[2]) / (box[1] - box[0]) - 1.0) < 1e-9:
         ax.set_aspect("equal", adjustable="box")  # disks look like disks
-    fig.legend(loc="outside right upper", fontsize=7.5, frameon=False)
+    outside_legend(ax)
     return fig
+
+
+def _peak_evidence(result: dict[str, Any], count: int) -> list[dict[str, Any] | None]:
+    """Per vertex, the exact H-infinity norm and its frequency from the certificate's ``hinf.v*``."""
+    checks = {c.get("id"): c for c in ((result.get("certificate") or {}).get("checks") or [])}
+    found: list[dict[str, Any] | None] = []
+    for i in range(count):
+        evidence = (checks.get(f"hinf.v{i + 1}") or {}).get("evidence") or {}
+        try:
+            found.append({"norm": float(evidence["norm"]), "frequency": float(evidence["frequency"])})
+        except (KeyError, TypeError, ValueError):
+            found.append(None)
+    return found
 
 
 def sigma_plot(result: dict[str, Any]) -> Figure | None:
     """Largest singular value of the design closed loop ``w -> y`` per vertex versus frequency.
 
+    The frequency axis is linear from DC (ω = 0, marked) to its lowest decade and logarithmic above
+    (symlog), and it contains the exact peak frequency of every vertex taken from the certificate's
+    ``hinf.v*`` checks, so each legend's peak is the exact norm.
+
     Parameters
     ----------
     result : dict
-        A results document; the gamma line comes from ``lmi.gamma`` (or ``sqrt(lmi.mu)``).
+        A results document; the horizontal lines are :func:`gamma_lines` (the γ that was designed or
+        certified, and the velocity-feedback floor).
 
     Returns
     -------
@@ -168,28 +247,88 @@ def sigma_plot(result: dict[str, Any]) -> Figure | None:
     plant = result["plant"]
     if int(plant["p"]) == 0 or int(plant["ny"]) == 0:
         return None
-    plt = _pyplot()
     loops = _closed_loop.closed_loops(result)
-    omega = _closed_loop.frequency_grid(loops)
-    fig, ax = plt.subplots(figsize=(6.4, 3.8), layout="constrained")
+    evidence = _peak_evidence(result, len(loops))
+    extra = [e["frequency"] for e in evidence if e is not None]
+    omega = _closed_loop.frequency_grid(loops, extra=extra)
+    fig, ax = new_figure(7.0, 3.9, (0.75, 2.25, 0.55, 0.35))
     peaks = []
     for i, loop in enumerate(loops):
         sigma = _closed_loop.sigma_max(loop, omega)
-        peaks.append(float(np.max(sigma)))
+        k = int(np.argmax(np.where(np.isfinite(sigma), sigma, -np.inf)))
+        peaks.append(float(sigma[k]))
         stable = bool(np.all(np.linalg.eigvals(loop["A"]).real < 0)) if loop["A"].size else True
-        note = "" if stable else " (unstable: not an H∞ norm)"
-        ax.loglog(omega, sigma, lw=1.4, label=f"vertex {i + 1}: peak {peaks[-1]:.4g}{note}")
+        label = f"vertex {i + 1}: peak {peaks[-1]:.4g}\nat ω = {omega[k]:.4g} rad/s"
+        if evidence[i] is not None:
+            label += " (exact)"
+        if not stable:
+            label += "\n(unstable: not an H∞ norm)"
+        line = ax.plot(omega, sigma, lw=1.3, label=label)[0]
+        ax.plot([0.0], [sigma[0]], "o", ms=3.5, color=line.get_color())  # the DC value
+    for value, words, style in gamma_lines(result):
+        ax.axhline(value, lw=1.1, label=f"{words} = {value:.4g}", **style)
+    finite = [p for p in peaks if np.isfinite(p)] + [v for v, _, _ in gamma_lines(result)]
+    top = max(finite + [0.0])
+    ax.set_yscale("log")
+    if top > 0:
+        ax.set_ylim(bottom=top * 1e-3, top=top * 2.5)
+    ax.set_xscale("symlog", linthresh=float(omega[1]), linscale=0.35)
+    ax.set_xlim(0.0, float(omega[-1]))
+    ax.set(xlabel="frequency ω (rad/s); 0 = DC (dots)", ylabel=_sigma_label(result),
+           title="Disturbance to performance output, design closed loop")
+    ax.grid(True, which="major", color="#e5e5e5", lw=0.5)
+    outside_legend(ax)
+    return fig
+
+
+def sigma_caption(result: dict[str, Any]) -> str:
+    """The caption of :func:`sigma_plot`, naming exactly the lines that are drawn."""
+    words = ("Largest singular value of the design closed loop w → y at each vertex versus "
+             "frequency (symlog axis: linear from ω = 0, the dots at DC, logarithmic above); the "
+             "legend's peak is taken on a grid that contains each vertex's exact peak frequency "
+             "from the certificate (hinf.v* checks) when there is one.")
+    lines = [words_ for _, words_, _ in gamma_lines(result)]
+    if not lines:
+        return words + " No γ line: this design has no H∞ constraint."
+    return words + " Horizontal lines: " + "; ".join(lines) + "."
+
+
+def gamma_lines(result: dict[str, Any]) -> list[tuple[float, str, dict[str, Any]]]:
+    """``(value, words, style)`` of the horizontal lines of the σ plot."""
+    out = []
     gamma = _gamma(result)
     if gamma is not None:
-        ax.axhline(gamma, color="#b3261e", ls="--", lw=1.2, label=f"γ = {gamma:.4g} (design bound)")
-    top = max([p for p in peaks if np.isfinite(p)] + [gamma or 0.0])
-    if top > 0:
-        ax.set_ylim(bottom=top * 1e-4, top=top * 3.0)
-    ax.set(xlabel="frequency ω (rad/s)", ylabel="σ_max of w → y",
-           title="Disturbance to performance output, design closed loop")
-    ax.grid(True, which="both", color="#e5e5e5", lw=0.5)
-    ax.legend(fontsize=7.5, framealpha=0.9)
-    return fig
+        out.append((gamma, "γ (design bound, Theorem 1)", {"color": "#b3261e", "ls": "--"}))
+    else:
+        audit = audit_gamma(result)
+        if audit is not None:
+            out.append((audit, "γ certified for the given K (lyapunov.hinf)",
+                        {"color": "#b3261e", "ls": "--"}))
+    floor = _closed_loop.structural_floor(result)
+    if floor is not None:
+        out.append((floor, "structural floor σ̄(G − C A⁻¹ H) (velocity feedback)",
+                    {"color": "#555555", "ls": ":"}))
+    return out
+
+
+def audit_gamma(result: dict[str, Any]) -> float | None:
+    """The γ that the certificate's ``lyapunov.hinf`` check proved for a given gain, if it passed."""
+    for check in (result.get("certificate") or {}).get("checks") or []:
+        if check.get("id") == "lyapunov.hinf" and check.get("status") == "pass":
+            value = (check.get("evidence") or {}).get("gamma_certified")
+            return float(value) if isinstance(value, (int, float)) else None
+    return None
+
+
+def _sigma_label(result: dict[str, Any]) -> str:
+    """``σ_max of w → y`` with its unit when every output and every disturbance share one."""
+    units = (result["plant"].get("units") or {})
+    outs = {u for u in (units.get("outputs") or []) if u}
+    dists = {u for u in (units.get("disturbances") or []) if u}
+    if len(outs) == 1 and len(dists) == 1 and len(units.get("outputs") or []) == int(
+            result["plant"]["ny"]) and len(units.get("disturbances") or []) == int(result["plant"]["p"]):
+        return f"σ_max of w → y  ({next(iter(outs))} per {next(iter(dists))})"
+    return "σ_max of w → y"
 
 
 def _gamma(result: dict[str, Any]) -> float | None:
@@ -211,15 +350,22 @@ def figure_to_svg(fig: Figure) -> str:
     return text[text.index("<svg"):]
 
 
-def figure_to_png(fig: Figure, dpi: int = 150) -> bytes:
-    """Serialize a figure as PNG bytes at ``dpi``."""
+def raster_dpi(fig: Figure) -> float:
+    """The dpi that gives :data:`RASTER_WIDTH_PX` pixels across ``fig`` (the PDF's printed width)."""
+    return RASTER_WIDTH_PX / float(fig.get_figwidth())
+
+
+def figure_to_png(fig: Figure, dpi: float | None = None) -> bytes:
+    """Serialize a figure as PNG bytes at ``dpi`` (default :func:`raster_dpi`)."""
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi, facecolor="white")
+    fig.savefig(buffer, format="png", dpi=dpi or raster_dpi(fig), facecolor="white",
+                metadata={"Software": None})
     return buffer.getvalue()
 
 
 def close(fig: Figure) -> None:
-    """Release a pyplot-managed figure once it has been serialized."""
-    import matplotlib.pyplot as plt
+    """Release a figure once it has been serialized (pyplot only tracks the figures it made)."""
+    import sys
 
-    plt.close(fig)
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close(fig)

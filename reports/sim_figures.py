@@ -18,35 +18,39 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from reports import _plant_point, _units, figures
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 _DESIGN_STYLE = {"linestyle": "--", "linewidth": 1.0, "color": "black", "alpha": 0.7}
 _SWITCH_STYLE = {"color": "grey", "linestyle": ":", "linewidth": 1.0}
+_OPEN_STYLE = {"color": "#9a9a9a", "linewidth": 0.8}
+#: A trace with more sign changes than this is drawn as its envelope (a chirp is otherwise a band).
+_DENSE = 120
+_BINS = 350
 
 
-def _figure(rows: int) -> Figure:
-    """A new Agg-backed figure with ``rows`` stacked axes sharing the time axis."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+def simulation_runs(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every simulated run of ``result["simulations"]``: the one place this module reads them.
 
-    fig = Figure(figsize=(7.0, 2.2 * rows + 0.6), layout="constrained")
-    FigureCanvasAgg(fig)
-    fig.subplots(rows, 1, sharex=True, squeeze=False)
-    return fig
+    An entry is one run (it has ``t``) or a scenario whose ``runs`` list holds them.
+    """
+    runs: list[dict[str, Any]] = []
+    for entry in result.get("simulations") or []:
+        if isinstance(entry, dict) and "runs" in entry:
+            runs.extend(entry["runs"])
+        elif isinstance(entry, dict) and "t" in entry:
+            runs.append(entry)
+    return runs
 
 
 def _runs(result: dict[str, Any]) -> Iterator[dict[str, Any]]:
-    for entry in result.get("simulations") or []:
-        if isinstance(entry, dict) and "runs" in entry:
-            yield from entry["runs"]
-        elif isinstance(entry, dict) and "t" in entry:
-            yield entry
+    yield from simulation_runs(result)
 
 
 def _names(result: dict[str, Any], key: str, count: int, stem: str) -> list[str]:
-    names = list(((result.get("plant") or {}).get("names") or {}).get(key) or [])
-    return names if len(names) == count else [f"{stem}{i + 1}" for i in range(count)]
+    return _units.names(result, key, count, stem)
 
 
 def _undotted(name: str) -> str:
@@ -71,25 +75,122 @@ def _switch_line(ax, run: dict[str, Any]) -> None:
         ax.axvline(start, label="controller switched on", **_SWITCH_STYLE)
 
 
-def _states_figure(run: dict[str, Any], names: list[str]) -> tuple[str, Figure]:
+def is_dense(signal: np.ndarray) -> bool:
+    """True when a trace oscillates too often to be read as a line at the report's width."""
+    centred = signal - np.median(signal)
+    return int(np.count_nonzero(np.diff(np.signbit(centred)))) > _DENSE
+
+
+def envelope(t: np.ndarray, signal: np.ndarray, bins: int = _BINS
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t_mid, lower, upper)``: the minimum and maximum of ``signal`` over ``bins`` time windows."""
+    edges = np.linspace(0, t.size, min(bins, t.size) + 1).astype(int)
+    edges = np.unique(edges)
+    lower = np.minimum.reduceat(signal, edges[:-1])
+    upper = np.maximum.reduceat(signal, edges[:-1])
+    middle = t[np.minimum((edges[:-1] + edges[1:]) // 2, t.size - 1)]
+    return middle, lower, upper
+
+
+def _trace(ax, t: np.ndarray, signal: np.ndarray, dense: bool, label: str, **style: Any) -> Any:
+    """A line, or for a dense trace its min/max envelope as a filled band."""
+    if not dense:
+        return ax.plot(t, signal, label=label, **style)[0]
+    middle, lower, upper = envelope(t, signal)
+    colour = style.get("color")
+    return ax.fill_between(middle, lower, upper, alpha=0.55, lw=0.0, color=colour,
+                           label=label + " (envelope)")
+
+
+def _open_loop_line(ax, t: np.ndarray, signal: np.ndarray | None, dense: bool, label: str | None
+                    ) -> None:
+    """The open-loop response (u = 0) in grey, or the outline of its envelope."""
+    if signal is None:
+        return
+    if not dense:
+        ax.plot(t, signal, label=label, zorder=1, **_OPEN_STYLE)
+        return
+    middle, lower, upper = envelope(t, signal)
+    ax.plot(middle, upper, label=label, zorder=1, **_OPEN_STYLE)
+    ax.plot(middle, lower, zorder=1, **_OPEN_STYLE)
+
+
+def open_loop(result: dict[str, Any], run: dict[str, Any]) -> np.ndarray | None:
+    """States of the plant with u = 0 under the run's disturbance, from its initial state.
+
+    Computed here from the plant at the run's ``plant_point`` (:mod:`reports._plant_point`) with
+    :func:`scipy.signal.lsim`: ``x' = A x + H w``. A run that stores the exogenous position
+    ``omega`` instead of ``w = omega'`` is integrated as ``x = x~ + H omega``,
+    ``x~' = A x~ + A H omega`` (the same system, without differentiating the road). None for a run
+    without a disturbance, a nonlinear plant model, or a point that cannot be placed.
+    """
+    if run.get("plant_model", "linear") != "linear" or not isinstance(run.get("plant_point"), dict):
+        return None
+    signal = run.get("w") if run.get("w") is not None else run.get("omega")
+    if signal is None or not np.any(np.asarray(signal)):
+        return None
+    plant = _plant_point.plant_at(result, run["plant_point"])
+    if plant is None:
+        return None
+    import scipy.signal
+
+    A, H = plant["A"], plant["H"]
+    t, x0 = np.asarray(run["t"], dtype=float), np.asarray(run["x"], dtype=float)[:, 0]
+    drive = np.asarray(signal, dtype=float)
+    n = A.shape[0]
+    shift = run.get("w") is None  # integrate x~ = x - H omega
+    B = A @ H if shift else H
+    start = x0 - H @ drive[:, 0] if shift else x0
+    system = scipy.signal.StateSpace(A, B, np.eye(n), np.zeros((n, B.shape[1])))
+    _, _, states = scipy.signal.lsim(system, drive.T, t, X0=start)
+    states = np.atleast_2d(states).T if n > 1 else np.atleast_2d(states)
+    return states + H @ drive if shift else states
+
+
+def _group_label(result: dict[str, Any], rows: range, title: str) -> str:
+    """``positions d (m)`` when every state of ``rows`` shares one unit."""
+    count = int((result.get("plant") or {}).get("n") or 2 * len(rows))
+    every = _units.units(result, "states", count)
+    found = {every[i] for i in rows if i < count}
+    return _units.with_unit(title, next(iter(found)) if len(found) == 1 else None)
+
+
+def _states_figure(result: dict[str, Any], run: dict[str, Any], names: list[str],
+                   opened: np.ndarray | None) -> tuple[str, Figure]:
     t, x = np.asarray(run["t"]), np.asarray(run["x"])
     design = np.asarray(run["design_loop"]["x"])
     q = x.shape[0] // 2
-    fig = _figure(2)
-    for ax, rows, title in zip(fig.axes, (range(q), range(q, 2 * q)), ("positions d", "velocities v"),
+    fig, axes = figures.stacked_figure(2, 1.9)
+    dense_any = False
+    for ax, rows, title in zip(axes, (range(q), range(q, 2 * q)), ("positions d", "velocities v"),
                                strict=True):
-        for i in rows:
-            ax.plot(t, x[i], label=f"{names[i]} (realized)")
-            ax.plot(t, design[i], **_DESIGN_STYLE)
-        ax.plot([], [], label="design loop (full-state K)", **_DESIGN_STYLE)
+        for k, i in enumerate(rows):
+            dense = is_dense(x[i])
+            dense_any |= dense
+            colour = f"C{k}"
+            _open_loop_line(ax, t, None if opened is None else opened[i], dense,
+                            "open loop (u = 0)" if k == 0 else None)
+            _trace(ax, t, x[i], dense, f"{names[i]} (realized)", color=colour)
+            if not dense:
+                ax.plot(t, design[i], **_DESIGN_STYLE)
+        if not dense_any:
+            ax.plot([], [], label="design loop (full-state K)", **_DESIGN_STYLE)
         _switch_line(ax, run)
-        ax.set_ylabel(title)
-        ax.legend(fontsize=7, loc="best")
-    fig.axes[-1].set_xlabel("time (s)")
-    fig.suptitle(run["name"], fontsize=9)
-    caption = (f"{run['name']}: plant states of the realized {run.get('controller_kind', '')} feedback "
+        ax.set_ylabel(_group_label(result, rows, title), fontsize=8)
+        ax.grid(True, color="#eeeeee", lw=0.5)
+        figures.outside_legend(ax)
+    axes[-1].set_xlabel("time t (s)")
+    axes[0].set_title(_plant_point.display_name(result, run), fontsize=9)
+    name = _plant_point.display_name(result, run)
+    caption = (f"{name}: plant states of the realized {run.get('controller_kind', '')} feedback "
                f"loop (solid) and of the full-state design loop on the augmented system (dashed; "
                f"largest difference {run['max_abs_difference']:.2e}).")
+    if dense_any:
+        caption += (" Fast oscillations are drawn as their envelope (minimum and maximum over "
+                    f"{_BINS} time windows); the design loop is not drawn where it would hide them.")
+    if opened is not None:
+        caption += (" Grey: the open-loop plant (u = 0) under the same disturbance, computed in the "
+                    "report from the plant at this run's parameters.")
     return caption + _switch_caption(run), fig
 
 
@@ -98,14 +199,17 @@ def _switch_caption(run: dict[str, Any]) -> str:
     return f" Open loop (u = 0) until {start:g} s (dotted line)." if start > 0.0 else ""
 
 
-def _input_figure(run: dict[str, Any], names: list[str]) -> tuple[str, Figure]:
+def _input_figure(result: dict[str, Any], run: dict[str, Any], names: list[str]) -> tuple[str, Figure]:
     t, u = np.asarray(run["t"]), np.asarray(run["u"])
     design = np.asarray(run["design_loop"]["u"])
-    fig = _figure(1)
-    ax = fig.axes[0]
+    fig, axes = figures.stacked_figure(1, 2.0)
+    ax = axes[0]
+    unit = _units.shared_unit(result, "inputs", u.shape[0])
     for i in range(u.shape[0]):
-        ax.plot(t, u[i], label=f"{names[i]} (applied)")
-        ax.plot(t, design[i], **_DESIGN_STYLE)
+        dense = is_dense(u[i])
+        _trace(ax, t, u[i], dense, f"{names[i]} (applied)", color=f"C{i}")
+        if not dense:
+            ax.plot(t, design[i], **_DESIGN_STYLE)
         if run.get("u_command") is not None:
             ax.plot(t, np.asarray(run["u_command"])[i], linewidth=0.8, label=f"{names[i]} commanded")
     u_max = (run.get("metrics") or {}).get("u_max")
@@ -114,29 +218,48 @@ def _input_figure(run: dict[str, Any], names: list[str]) -> tuple[str, Figure]:
         ax.axhline(limit, color="tab:red", linewidth=0.8, label=label)
         ax.axhline(-limit, color="tab:red", linewidth=0.8)
     _switch_line(ax, run)
-    ax.set(xlabel="time (s)", ylabel="input u")
-    ax.legend(fontsize=7, loc="best")
-    peaks = ", ".join(f"{v:.4g}" for v in run["metrics"]["peak_u"])
-    limits = f" against ±u_max = {', '.join(f'{v:g}' for v in u_max)} (red)" if u_max else ""
-    caption = (f"{run['name']}: control input of the realized controller (solid) and of the design loop "
-               f"(dashed); peak |u| = {peaks}{limits}.")
+    ax.set(xlabel="time t (s)", ylabel=_units.with_unit("input u", unit))
+    ax.grid(True, color="#eeeeee", lw=0.5)
+    figures.outside_legend(ax)
+    suffix = f" {unit}" if unit else ""
+    peaks = ", ".join(f"{v:.4g}{suffix}" for v in run["metrics"]["peak_u"])
+    limits = (f" against ±u_max = {', '.join(f'{v:g}' for v in u_max)}{suffix} (red)" if u_max else "")
+    caption = (f"{_plant_point.display_name(result, run)}: control input of the realized controller "
+               f"(solid) and of the design loop (dashed); peak |u| = {peaks}{limits}.")
     return caption + _switch_caption(run), fig
 
 
-def _absolute_figure(run: dict[str, Any], names: list[str], road: str) -> tuple[str, Figure]:
+def _absolute_figure(result: dict[str, Any], run: dict[str, Any], names: list[str], road: str,
+                     opened: np.ndarray | None) -> tuple[str, Figure]:
     t, positions = np.asarray(run["t"]), np.asarray(run["absolute_positions"])
     omega = np.asarray(run["omega"])
-    fig = _figure(1)
-    ax = fig.axes[0]
+    fig, axes = figures.stacked_figure(1, 2.1)
+    ax = axes[0]
+    absolute_open = None
+    if opened is not None:
+        plant = result["plant"]
+        q = int(plant["q"])
+        S = np.asarray(plant["S"], dtype=float).reshape(q, q)
+        E = np.asarray(plant["E"], dtype=float).reshape(q, -1)
+        absolute_open = np.linalg.solve(S, opened[:q] - E @ omega)
     for i, row in enumerate(positions):
-        ax.plot(t, row, label=names[i])
+        dense = is_dense(row)
+        if absolute_open is not None:
+            _open_loop_line(ax, t, absolute_open[i], dense,
+                            f"{names[i]} open loop (u = 0)" if i == 0 else None)
+        _trace(ax, t, row, dense, names[i], color=f"C{i}")
     for j, row in enumerate(omega):
-        ax.plot(t, row, color="grey", linewidth=1.0, label=road if j == 0 else None)
+        ax.plot(t, row, color="black", linewidth=0.6, alpha=0.6, label=road if j == 0 else None)
     _switch_line(ax, run)
-    ax.set(xlabel="time (s)", ylabel="absolute position")
-    ax.legend(fontsize=7, loc="best")
-    caption = (f"{run['name']}: absolute positions {', '.join(names)} recovered as S^-1 (d - E omega), "
-               f"and the exogenous position {road} (grey), as in the paper's Fig. 15.")
+    ylabel = _group_label(result, range(positions.shape[0]), "absolute position")
+    ax.set(xlabel="time t (s)", ylabel=ylabel)
+    ax.grid(True, color="#eeeeee", lw=0.5)
+    figures.outside_legend(ax)
+    caption = (f"{_plant_point.display_name(result, run)}: absolute positions {', '.join(names)} "
+               f"recovered as S^-1 (d - E omega), and the exogenous position {road} (black), as in the "
+               f"paper's Fig. 15.")
+    if absolute_open is not None:
+        caption += " Grey: the same positions of the open-loop plant (u = 0) on the same road."
     return caption + _switch_caption(run), fig
 
 
@@ -147,25 +270,28 @@ def simulation_figures(result: dict[str, Any]) -> list[tuple[str, Figure]]:
     ----------
     result : dict
         Results document whose ``simulations`` holds the output of ``lmifb.simulation.simulate``
-        (scenario dicts with ``runs``, or the runs themselves). ``plant.names`` labels the curves.
+        (scenario dicts with ``runs``, or the runs themselves). ``plant.names`` and ``plant.units``
+        label the curves.
 
     Returns
     -------
     list of (str, matplotlib.figure.Figure)
-        Per run: states (realized solid, design dashed, switch-on line), control input with
-        ``±u_max``, and, when the run has absolute positions (``E != 0``), positions and road.
+        Per run: states (realized solid, design dashed, open loop grey when the run has a
+        disturbance, switch-on line), control input with ``±u_max``, and, when the run has absolute
+        positions (``E != 0``), positions and road.
     """
     found = []
-    for run in _runs(result):
+    for run in simulation_runs(result):
         n, m = len(run["x"]), len(run["u"])
         states = _names(result, "states", n, "x")
-        found.append(_states_figure(run, states))
-        found.append(_input_figure(run, _names(result, "inputs", m, "u")))
+        opened = open_loop(result, run) if "plant" in result and "n" in result["plant"] else None
+        found.append(_states_figure(result, run, _units.labels(result, "states", n, "x"), opened))
+        found.append(_input_figure(result, run, _units.labels(result, "inputs", m, "u")))
         if run.get("absolute_positions") is not None and run.get("omega") is not None:
             q = n // 2
             absolute = (_absolute_names(states[q:], states[:q])
                         or [f"position {i + 1}" for i in range(q)])
             roads = _names(result, "disturbances", len(run["omega"]), "omega")
             road = (_absolute_names(roads[:1], states[:q]) or ["exogenous position ω"])[0]
-            found.append(_absolute_figure(run, absolute, road))
+            found.append(_absolute_figure(result, run, absolute, road, opened))
     return found

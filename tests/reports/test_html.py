@@ -29,11 +29,11 @@ def test_failing_check_is_listed_before_the_families(pendulum_result):
 
 def test_html_is_self_contained(mimo_result):
     html = reports.render_html(mimo_result)
-    assert "CERTIFIED" in html and "<svg" in html
+    assert "CERTIFIED" in html and '<img class="figure"' in html
     assert "<script" not in html.lower()
     links = _SRC_HREF.findall(html)
-    assert links, "the inline SVG should at least reference its own ids"
-    assert not [link for link in links if "http" in link.lower()]
+    assert links, "the figures are embedded images"
+    assert all(link.startswith("data:image/png;base64,") for link in links), links[:3]
     assert "@import" not in html and "url(http" not in html
 
 
@@ -119,7 +119,7 @@ def test_simulations_render_metrics_and_figures(pendulum_result, monkeypatch):
     html = reports.render_html(result)
     assert calls == [result["name"]]
     assert "Simulation metrics" in html and "release from 45°" in html and "12.35" in html
-    assert "Step response &lt;u&gt;" in html and html.count("<svg") == 2
+    assert "Step response &lt;u&gt;" in html and html.count('<img class="figure"') == 2
 
 
 def test_simulations_without_the_figure_module(pendulum_result, monkeypatch):
@@ -128,7 +128,7 @@ def test_simulations_without_the_figure_module(pendulum_result, monkeypatch):
     result["simulations"] = [{"name": "s1", "metrics": {"peak_u": [1.0], "u_max": [2.0],
                                                         "settling_time_s": 1.0, "overshoot": 0.1}}]
     html = reports.render_html(result)
-    assert "Simulation metrics" in html and html.count("<svg") == 1
+    assert "Simulation metrics" in html and html.count('<img class="figure"') == 1
 
 
 def test_state_feedback_baseline_renders(pendulum_result):
@@ -181,6 +181,6 @@ def test_scenarios_with_runs_render_with_the_real_figure_module(pendulum_result)
     result["simulations"] = [_scenario()]
     html = reports.render_html(result)
     assert "release @ m = 0.11" in html and "1.3, —" in html and ">yes<" in html
-    assert html.count("<svg") >= 2
+    assert html.count('<img class="figure"') >= 2
     assert "<script" not in html.lower()
     assert reports.render_pdf(result).startswith(b"%PDF")

@@ -37,5 +37,5 @@ def test_pdf_has_one_image_per_figure(mimo_result, pendulum_result):
         reader = pypdf.PdfReader(io.BytesIO(reports.render_pdf(result)))
         return sum(len(page.images) for page in reader.pages)
 
-    assert images(mimo_result) == 2      # pole map and sigma plot
-    assert images(pendulum_result) == 1  # p = 0: no sigma plot
+    assert images(mimo_result) == 4      # pole map, sigma plot, default initial-condition and step responses
+    assert images(pendulum_result) == 2  # p = 0: no sigma plot, no step response
