@@ -85,9 +85,10 @@ def _solve_line_point(vertices: list[PlantVertex], families: list[tuple[str, flo
             problem.solve(solver=solver)
     except Exception:  # noqa: BLE001 - a failed line point is skipped, never a crash
         return None
-    if problem.status not in ("optimal", "optimal_inaccurate") or W.value is None:
+    Wv, Zv = W.value, Z.value
+    if problem.status not in ("optimal", "optimal_inaccurate") or Wv is None or Zv is None:
         return None
-    K_hat = np.linalg.solve(W.value.T, Z.value.T).T              # K = Z W^-1
+    K_hat = np.linalg.solve(np.asarray(Wv).T, np.asarray(Zv).T).T     # K = Z W^-1
     return float(mu.value or 0.0), K_hat
 
 
