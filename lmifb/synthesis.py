@@ -23,7 +23,7 @@ from ._farkas import certificate_document, find_certificate
 from ._pdlf_synthesis import synthesize_parameter_dependent
 from ._problem import LmiProblem, RawSolution, performance_scale, riccati_scaling, riccati_transform
 from .augment import augment
-from .errors import InfeasibleError, SolverError
+from .errors import DesignFileError, InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
 from .lmis.input_limits import input_limit_set
 from .model import PlantVertex
@@ -48,6 +48,8 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     ------
     AssumptionError
         uncontrollable vertex, ``det(A_i) = 0`` for velocity feedback, singular ``K3``.
+    DesignFileError
+        nothing to design (no H-inf data and an empty region).
     InfeasibleError
         the LMIs are infeasible, proved by a dual (Farkas) certificate (``exc.certificate``, checked by
         ``proofs_check.check_infeasibility``); ``culprit`` names the region constraint whose removal helps.
@@ -60,9 +62,9 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     design_vertices = augment(spec.plant, spec.feedback)
     families = lmi_families(spec)
     if not families:
-        raise InfeasibleError("nothing to design: objective has no H-inf data and the region is empty; "
-                              "give region.alpha (0 for plain stability), radius or theta_deg",
-                              culprit="region")
+        # not an infeasibility (nothing was solved, nothing is proved): the input asks for nothing
+        raise DesignFileError([("$.region", "nothing to design: objective has no H-inf data and the region "
+                                "is empty; give region.alpha (0 for plain stability), radius or theta_deg")])
     name = solver or spec.solver.name
     timeout = timeout_s or spec.solver.timeout_s
     note = None
@@ -289,9 +291,10 @@ def _check_poles(vertices: tuple[PlantVertex, ...], region: Region, K: np.ndarra
     alpha = float(region.alpha or 0.0)
     for i, v in enumerate(vertices, start=1):
         lam = np.linalg.eigvals(v.A - v.B @ K)
-        bad = lam.real >= -alpha * (1 - 1e-6)
+        slack = 1e-6 * np.maximum(1.0, np.abs(lam))     # only clear violations: the LMIs are the proof
+        bad = lam.real > -alpha + slack
         if region.radius is not None:
-            bad |= np.abs(lam) >= region.radius * (1 + 1e-6)
+            bad |= np.abs(lam) > region.radius + slack
         if np.any(bad):
             worst = complex(lam[np.argmax(bad)])
             raise SolverError(f"solver returned '{status}' but the gain K = M X^-1 puts a closed-loop pole "

@@ -139,9 +139,10 @@ def test_rigid_body_pendulum_velocity_names_theorem_4() -> None:
 def test_nothing_to_design() -> None:
     doc = _doc("pendulum_position")
     doc["region"] = {}
-    with pytest.raises(InfeasibleError, match="nothing to design: .*give region.alpha") as info:
+    with pytest.raises(lmifb.DesignFileError, match=r"\$.region: nothing to design: .*give region.alpha") \
+            as info:
         lmifb.synthesize(load_design(doc))
-    assert info.value.culprit == "region"
+    assert info.value.problems[0][0] == "$.region"
 
 
 @pytest.mark.parametrize(("region", "culprit"), [

@@ -153,3 +153,18 @@ def test_det_1e_6_design_is_certified():
     design = lmifb.synthesize(_spec(_soft_two_mass(1e-6), 0.005, Objective.FEASIBLE), solver="CLARABEL")
     cert = verify(json.loads(json.dumps(design.to_json())))
     assert cert.verdict is Verdict.CERTIFIED, (cert.failed, cert.inconclusive)
+
+
+def test_a_gain_that_misses_the_region_is_a_solver_error():
+    """The last self-check: K = M X^-1 from an ill-conditioned X can hold the LMIs to working precision
+    and still not place the poles; then the design is refused, never returned."""
+    from lmifb.augment import augment
+    from lmifb.synthesis import _check_poles
+
+    spec = _spec(_soft_two_mass(1e-3), 0.05, Objective.FEASIBLE)
+    vertices = augment(spec.plant, spec.feedback)
+    with pytest.raises(SolverError, match=r"the gain K = M X\^-1 puts a closed-loop pole at .* outside "
+                                          r"the region"):
+        _check_poles(vertices, spec.region, np.zeros((1, 5)), "optimal")
+    design = lmifb.synthesize(spec, solver="CLARABEL")
+    _check_poles(vertices, spec.region, design.K, "optimal")          # a good gain passes
