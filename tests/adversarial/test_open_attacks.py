@@ -404,3 +404,53 @@ def test_premise_audited_gain_is_unstable():
                                        "audited gain: another K is certified as 'made from the design'")
 def test_design_binding_covers_the_audited_gain():
     assert verify(_audit_swap(), exact=False, design=_AUDIT_DESIGN).verdict is not Verdict.CERTIFIED
+
+
+# ================================================================ 15. measurement names are not checked
+_QC_NAMES = {"states": ["zs-zus", "zus-zr", "dzs", "dzus"], "inputs": ["u"], "disturbances": ["dzr"],
+             "outputs": ["y"]}
+
+
+@functools.lru_cache(maxsize=1)
+def _named_doc() -> dict:
+    from _fixtures import quarter_car
+    doc = make_result([quarter_car(1.5), quarter_car(2.5)], "position", alpha=1.0, hinf=True)
+    doc["plant"]["names"] = copy.deepcopy(_QC_NAMES)
+    doc["controller"]["measurements"] = ["zs-zus", "zus-zr", "int(dzr)"]     # y_m = [d; omega]
+    doc["controller"]["measurement_kind"] = ["position", "position", "exogenous-position"]
+    return doc
+
+
+def _wired_by_names(doc: dict, names: list[str], ms: float) -> np.ndarray:
+    """Eigenvalues of plant + controller when channel j of the controller is fed the signal named
+    names[j] (state [x; xi; omega], omega' = w)."""
+    from _fixtures import quarter_car
+    signal = {"zs-zus": 0, "zus-zr": 1, "int(dzr)": 5}
+    c = doc["controller"]
+    Ac, Bc, Cc, Dc = (np.array(c[k], dtype=float) for k in ("Ac", "Bc", "Cc", "Dc"))
+    P = np.zeros((3, 6))
+    for j, name in enumerate(names):
+        P[j, signal[name]] = 1.0
+    v = quarter_car(ms)
+    A = np.zeros((6, 6))
+    A[:4, :4] = v["A"]
+    A[:4] += v["B"] @ (np.hstack([np.zeros((1, 4)), Cc, np.zeros((1, 1))]) + Dc @ P)
+    A[4:5] = np.hstack([np.zeros((1, 4)), Ac, np.zeros((1, 1))]) + Bc @ P
+    eigs = np.linalg.eigvals(A)
+    return eigs[np.argsort(np.abs(eigs))][1:]       # drop the integrator omega' = w (eigenvalue 0)
+
+
+def test_premise_swapped_measurement_names_destabilize_the_loop():
+    doc = _named_doc()
+    for ms in (1.5, 2.0, 2.5):
+        assert np.max(_wired_by_names(doc, ["zs-zus", "zus-zr", "int(dzr)"], ms).real) < -1.0
+        assert np.max(_wired_by_names(doc, ["zus-zr", "zs-zus", "int(dzr)"], ms).real) > 0.5
+
+
+@pytest.mark.xfail(strict=True, reason="controller.measurements are never compared with plant.names "
+                                       "(issue 10.6): swapped names certify a loop that is unstable as wired")
+def test_swapped_measurement_names_are_not_certified():
+    doc = copy.deepcopy(_named_doc())
+    assert verify(doc, exact=False).verdict is Verdict.CERTIFIED          # the honest file
+    doc["controller"]["measurements"] = ["zus-zr", "zs-zus", "int(dzr)"]
+    assert verify(doc, exact=False).verdict is not Verdict.CERTIFIED
