@@ -215,8 +215,8 @@ def proof_checks(data: ResultData, limits: dict[str, Any]) -> list[Check]:
     mu = hinf_level(data) if energy > 0 else 0.0
     reason = None
     if data.X is None:
-        reason = ("audit mode: no Lyapunov matrix X is stored, so the invariant ellipsoid cannot be "
-                  "formed; the input limit is NOT proved")
+        reason = ("no common Lyapunov matrix X is stored (audit mode, or a parameter-dependent "
+                  "certificate), so the invariant ellipsoid cannot be formed; the input limit is NOT proved")
     elif energy > 0 and mu is None:
         reason = ("disturbance_energy needs the H-infinity LMI (12) (a stored mu or gamma): without it "
                   "V' <= mu |w|^2 is not available; the input limit is NOT proved")
