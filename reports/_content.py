@@ -144,19 +144,26 @@ def _limits_words(result: dict[str, Any]) -> str:
     parts = []
     for i, u in enumerate(limits["u_max"], start=1):
         proof, sim = found.get(f"limits.u{i}.proof"), found.get(f"limits.u{i}.simulations")
-        parts.append(f"|u{i}| ≤ {number(u)}: " + _proof_words(proof, certificate.get("verdict"))
-                     + "; " + _peak_words(sim))
+        unit = _input_unit(result, i - 1)
+        parts.append(f"|u{i}| ≤ {number(u)}{unit}: " + _proof_words(proof, certificate.get("verdict"), unit)
+                     + "; " + _peak_words(sim, unit))
     return "; ".join(parts)
 
 
-def _proof_words(check: dict[str, Any] | None, verdict: str | None) -> str:
+def _input_unit(result: dict[str, Any], i: int) -> str:
+    """`` N`` when results.json names the unit of input ``i`` (``plant.units.inputs``), else empty."""
+    units = ((result.get("plant") or {}).get("units") or {}).get("inputs") or []
+    return f" {units[i]}" if i < len(units) and units[i] else ""
+
+
+def _proof_words(check: dict[str, Any] | None, verdict: str | None, unit: str = "") -> str:
     """The invariant-ellipsoid part of :func:`_limits_words`."""
     if check is None:
         return "not proved (no initial-state set stated: u_max is used by the simulations only)"
     evidence = check.get("evidence") or {}
     where = str(evidence.get("statement", "the stated set")).replace("<=", "≤")
     bound = evidence.get("bound")
-    bound_words = f"invariant-ellipsoid bound {number(bound, 4)}" if bound is not None else ""
+    bound_words = f"invariant-ellipsoid bound {number(bound, 4)}{unit}" if bound is not None else ""
     if check.get("status") == "pass":
         if verdict == "certified":
             return f"PROVED for {where} ({bound_words})"
@@ -168,11 +175,11 @@ def _proof_words(check: dict[str, Any] | None, verdict: str | None) -> str:
     return f"not decided for {where} ({bound_words or evidence.get('reason', '')} within its tolerance)"
 
 
-def _peak_words(check: dict[str, Any] | None) -> str:
+def _peak_words(check: dict[str, Any] | None, unit: str = "") -> str:
     """The simulation part of :func:`_limits_words` (sampled evidence, never a proof)."""
     if check is None:
         return "no simulation run"
-    peak = number((check.get("evidence") or {}).get("peak"), 4)
+    peak = number((check.get("evidence") or {}).get("peak"), 4) + unit
     if check.get("status") == "fail":
         return f"simulation peak {peak} EXCEEDS the limit (check failed)"
     if check.get("status") == "pass":
