@@ -21,7 +21,14 @@ import numpy as np
 from ._controllability import check_preconditions
 from ._farkas import certificate_document, find_certificate
 from ._pdlf_synthesis import synthesize_parameter_dependent
-from ._problem import LmiProblem, RawSolution, performance_scale, riccati_scaling, riccati_transform
+from ._problem import (
+    LmiProblem,
+    RawSolution,
+    performance_scale,
+    riccati_scaling,
+    riccati_transform,
+    state_scaling,
+)
 from .augment import augment
 from .errors import DesignFileError, InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
@@ -191,7 +198,11 @@ def _raise_for_status(raw: RawSolution, spec: DesignSpec, vertices: tuple[PlantV
     if raw.status == "optimal" and raw.X is not None:
         return
     if raw.status in _INFEASIBLE or raw.status.startswith("solver_error"):
-        certificate = find_certificate(vertices, families, spec.region, scaling, solver="CLARABEL")
+        certificate = None
+        for start in (state_scaling(vertices), scaling, None):   # balanced first, then as solved, raw
+            certificate = find_certificate(vertices, families, spec.region, start, solver="CLARABEL")
+            if certificate is not None:
+                break
         if certificate is not None:
             culprit = _diagnose(spec, vertices, families, solver)
             hint = f"; removing '{culprit}' makes it feasible" if culprit else ""
