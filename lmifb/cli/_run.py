@@ -172,22 +172,24 @@ def _limit_lines(doc: dict[str, Any], cert: dict[str, Any]) -> list[str]:
     simulation peak (family ``limits`` of proofs_check; docs/proofs.md "Input limits")."""
     u_max = ((doc.get("design") or {}).get("limits") or {}).get("u_max") or []
     found = {c["id"]: c for c in cert.get("checks", []) if c.get("family") == "limits"}
+    units = ((doc.get("plant") or {}).get("units") or {}).get("inputs") or []
     lines = []
     for i, u in enumerate(u_max, start=1):
+        unit = f" {units[i - 1]}" if i <= len(units) and units[i - 1] else ""
         proof, sim = found.get(f"limits.u{i}.proof"), found.get(f"limits.u{i}.simulations")
         ev = (proof or {}).get("evidence") or {}
         if proof is None:
             words = "not proved (no initial-state set stated; u_max is used by the simulations only)"
         elif proof["status"] == "pass" and cert["verdict"] == "certified":
-            words = f"PROVED for {ev.get('statement')} (bound {ev.get('bound'):.6g})"
+            words = f"PROVED for {ev.get('statement')} (bound {ev.get('bound'):.6g}{unit})"
         elif proof["status"] == "pass":
             words = f"NOT proved (bound {ev.get('bound'):.6g} rests on the other checks; verdict {cert['verdict']})"
         else:
             words = f"NOT PROVED ({ev.get('reason') or 'bound ' + format(ev.get('bound', float('nan')), '.6g') + ' > u_max'})"
         peak = (sim or {}).get("evidence", {}).get("peak")
-        tail = ("no simulation run" if sim is None else f"simulation peak {peak:.4g}"
+        tail = ("no simulation run" if sim is None else f"simulation peak {peak:.4g}{unit}"
                 + (" EXCEEDS u_max" if sim["status"] == "fail" else ""))
-        lines.append(f"  input limit |u{i}| <= {u:g}: {words}; {tail}")
+        lines.append(f"  input limit |u{i}| <= {u:g}{unit}: {words}; {tail}")
     return lines
 
 
