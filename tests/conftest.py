@@ -14,6 +14,9 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, settings
 
+# the ``pytester`` fixture of tests/lmifb/test_pytest_plugin.py (a plugin must be named in the top conftest)
+pytest_plugins = ["pytester"]
+
 _TESTS = Path(__file__).resolve().parent
 # Test modules are imported with --import-mode=importlib (test files in different folders may share a
 # basename), so the folders that hold shared helpers (strategies.py, _fixtures.py) go on sys.path here.

@@ -19,6 +19,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("lmifb", "proofs_check", "reports")
 SUBPACKAGES = ("lmifb.simulation", "lmifb.cli", "lmifb.reproduce")
+# Front ends beside the CLI, outside the design core: they may use lmifb.cli (public names only).
+FRONT_ENDS = ("lmifb.pytest_plugin",)
 
 
 def _module_name(path: Path) -> str:
@@ -74,12 +76,23 @@ def _within(name: str, package: str) -> bool:
 
 
 def _core(module: str) -> bool:
-    return _within(module, "lmifb") and not any(_within(module, sub) for sub in SUBPACKAGES)
+    return (_within(module, "lmifb") and not any(_within(module, sub) for sub in SUBPACKAGES)
+            and module not in FRONT_ENDS)
 
 
 def _arrows(source, target) -> list[str]:
     return sorted(f"{m} -> {t}" for m, targets in IMPORTS.items() if source(m)
                   for t in targets if target(t))
+
+
+def test_front_ends_use_only_the_public_cli() -> None:
+    """The pytest plugin imports ``lmifb.cli`` and the core's public modules, nothing private, and
+    nothing imports it (pytest loads it through its entry point)."""
+    assert set(FRONT_ENDS) <= set(MODULES)
+    private = [t for f in FRONT_ENDS for t in IMPORTS[f]
+               if any(p.startswith("_") and not p.startswith("__") for p in t.split("."))]
+    assert private == []
+    assert _arrows(lambda m: m not in FRONT_ENDS, lambda t: t in FRONT_ENDS) == []
 
 
 def test_the_tree_is_read() -> None:
