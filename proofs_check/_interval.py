@@ -57,10 +57,21 @@ class Interval:
         return cls(float(x), float(x))
 
     @classmethod
-    def decimal(cls, x: float) -> Interval:
-        """A number read from decimal text: the real it stands for is within half an ulp of ``x``."""
-        x = float(x)
-        return cls(x, x) if x == int(x) and abs(x) < 2.0 ** 53 else cls(_down(x), _up(x))
+    def decimal(cls, x: int | float) -> Interval:
+        """A number read from decimal text: an ``int`` (written without point or exponent) below 2^53
+        is exact; anything else stands for a real within half an ulp of its binary64 value (the text
+        ``1.0000000000000001`` reads as 1.0 but is not 1), so it is widened one ulp each way."""
+        if isinstance(x, bool):
+            raise IntervalError("a boolean is not a number")
+        try:
+            v = float(x)
+        except OverflowError:
+            raise IntervalError(f"the literal {str(x)[:20]}... is too large for binary64") from None
+        if not math.isfinite(v):
+            raise IntervalError(f"the literal {x!r} is not a finite binary64 number")
+        if isinstance(x, int) and abs(x) < 2 ** 53:
+            return cls(v, v)
+        return _finite(_down(v), _up(v), "literal")
 
     @property
     def mid(self) -> float:
@@ -121,8 +132,13 @@ def sqrt(x: Interval) -> Interval:
     return Interval(max(0.0, _down(math.sqrt(x.lo), 2)), _up(math.sqrt(x.hi), 2))
 
 
+_TINY = 2.0 ** -1070   # 16 subnormal ulps: covers the absolute error of a result in the subnormal range
+
+
 def _rel_out(lo: float, hi: float) -> tuple[float, float]:
-    return lo - 4 * _EPS * abs(lo), hi + 4 * _EPS * abs(hi)
+    """Four ulps relative, plus an absolute margin for results that underflow (a subnormal has fewer
+    significant bits, and an underflow to 0 hides a positive value)."""
+    return lo - 4 * _EPS * abs(lo) - _TINY, hi + 4 * _EPS * abs(hi) + _TINY
 
 
 def exp(x: Interval) -> Interval:
@@ -168,8 +184,8 @@ def cos(x: Interval) -> Interval:
 
 
 def power(x: Interval, y: Interval) -> Interval:
-    """``x**y`` for a general exponent: ``exp(y log x)``, needs ``x > 0``."""
-    if y.lo == y.hi and y.lo == int(y.lo) and abs(y.lo) <= 64:
+    """``x**y``: repeated squaring for an exact integer exponent, else ``exp(y log x)`` (needs x > 0)."""
+    if y.lo == y.hi and y.lo == int(y.lo) and abs(y.lo) <= 1024:
         return power_int(x, int(y.lo))
     return exp(y * log(x))
 

@@ -49,7 +49,10 @@ def _literal(node: ast.Constant) -> float:
     """A numeric literal (the grammar admits only int and float constants)."""
     if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
         raise ExpressionError(f"only numeric literals are allowed, got {node.value!r}")
-    return float(node.value)
+    try:
+        return float(node.value)
+    except OverflowError:
+        raise IntervalError(f"the literal {str(node.value)[:20]}... is too large for binary64") from None
 
 
 def names_used(node: ast.AST) -> set[str]:
@@ -59,7 +62,8 @@ def names_used(node: ast.AST) -> set[str]:
 def enclose(node: ast.AST, env: Mapping[str, Interval]) -> Interval:
     """Interval enclosure of an expression tree with every name bound to an interval."""
     if isinstance(node, ast.Constant):
-        return Interval.decimal(_literal(node))
+        _literal(node)                       # refuses what is not a number
+        return Interval.decimal(node.value)  # type: ignore[arg-type]  # int or float, checked above
     if isinstance(node, ast.Name):
         if node.id in env:
             return env[node.id]

@@ -29,6 +29,7 @@ import hashlib
 import itertools
 import json
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -85,9 +86,17 @@ def _entry_text(value: Any) -> str:
     return value if isinstance(value, str) else repr(float(value))
 
 
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_RESERVED = {"pi", "sqrt", "sin", "cos", "exp"}
+
+
 def _parameters_from(raw: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
+    """Parameter bounds; names must be plain ASCII identifiers (Python's parser folds identifiers
+    with NFKC, so a name such as a fullwidth 'p' would silently read another parameter)."""
     out = {}
     for name, spec in raw.items():
+        if not isinstance(name, str) or not _NAME.fullmatch(name) or name in _RESERVED:
+            raise ScopeError(f"parameter name {name!r} is not a plain ASCII identifier (or is reserved)")
         if isinstance(spec, Mapping):
             lo, hi = (spec["value"], spec["value"]) if "value" in spec else (spec["min"], spec["max"])
         else:
@@ -122,8 +131,8 @@ def _source(data: ResultData, design: Mapping[str, Any] | None
         return None
     exprs = {k: [[_entry_text(e) for e in row] for row in (plant if k in "ABH" else output)[k]]
              for k in MATRICES if k in (plant if k in "ABH" else output)}
-    for k in MATRICES:   # an omitted block is zero; its shape is the one stored
-        exprs.setdefault(k, (stored.get("expressions") or {}).get(k, []))
+    for k, (r, c) in _shapes(data).items():   # an omitted block is zero (the design's semantics)
+        exprs.setdefault(k, [["0"] * c for _ in range(r)])
     return _parameters_from(plant.get("parameters") or {}), exprs
 
 
@@ -232,7 +241,13 @@ def _shapes(data: ResultData) -> dict[str, tuple[int, int]]:
 def _check_shapes(exprs: dict[str, list[list[str]]], shapes: dict[str, tuple[int, int]]) -> None:
     for key, (r, c) in shapes.items():
         rows = exprs.get(key, [])
-        if r and c and (len(rows) != r or any(len(row) != c for row in rows)):
+        if not isinstance(rows, list) or not all(isinstance(row, list) for row in rows):
+            raise ScopeError(f"expression matrix {key} is not a list of rows")
+        if r == 0 or c == 0:
+            if any(row for row in rows):
+                raise ScopeError(f"expression matrix {key} has entries but the stored shape is {r}x{c}")
+            exprs[key] = [[] for _ in range(r)]
+        elif len(rows) != r or any(len(row) != c for row in rows):
             raise ScopeError(f"expression matrix {key} does not have the stored shape {r}x{c}")
 
 
@@ -288,22 +303,56 @@ def _param_tuple(params) -> tuple[tuple[str, float, float], ...]:
 
 
 def _vertex_scope(data: ResultData, design: Mapping[str, Any] | None) -> Scope:
-    vertices = data.vertices
-    checks: list[Check] = []
-    if design is not None and "vertices" in (design.get("plant") or {}):
-        raw = design["plant"]["vertices"]
-        same = len(raw) == len(vertices)
-        for v, d in zip(vertices, raw, strict=False):
-            for k in ("A", "B", "H"):
-                try:
-                    ok = np.allclose(np.array(d[k], dtype=float), getattr(v, k), rtol=1e-12, atol=0)
-                except (KeyError, TypeError, ValueError):
-                    ok = False
-                same = same and ok
-        checks.append(_check("scope.design-vertices", "stored vertices are the design's vertices",
-                             same, {"n_design": len(raw), "n_stored": len(vertices)}))
-    statement = f"every plant in the convex hull of the {len(vertices)} stored vertices"
-    return Scope("vertices", statement, vertices, None, (), (), tuple(checks))
+    """The hull of the stored vertices, or -- with a vertex-form design -- of the design's own
+    vertices (every matrix: A, B, H of each vertex; C, D, G of the vertex or of ``output``; an omitted
+    block is zero), each entry enclosed as the decimal number it spells."""
+    if design is None or "vertices" not in (design.get("plant") or {}):
+        statement = f"every plant in the convex hull of the {len(data.vertices)} stored vertices"
+        return Scope("vertices", statement, data.vertices, None)
+    output = design.get("output") or {}
+    mids, rads = [], []
+    for k, raw in enumerate(design["plant"]["vertices"]):
+        mid, rad = {}, {}
+        for key, (r, c) in _shapes(data).items():
+            rows = raw.get(key) if key in "ABH" else raw.get(key, output.get(key))
+            m, e = _numeric_matrix(rows, r, c, f"vertex {k + 1} {key}")
+            mid[key], rad[key] = m, e
+        mids.append(Vertex(**mid))
+        rads.append(Vertex(**rad))
+    statement = f"every plant in the convex hull of the {len(mids)} vertices of the design"
+    return Scope("vertices", statement, tuple(mids), tuple(rads))
+
+
+def _numeric_matrix(rows: Any, r: int, c: int, where: str) -> tuple[np.ndarray, np.ndarray]:
+    m, e = np.zeros((r, c)), np.zeros((r, c))
+    if rows is None or r == 0 or c == 0:
+        return m, e
+    if len(rows) != r or any(not isinstance(row, list) or len(row) != c for row in rows):
+        raise ScopeError(f"{where}: the design's matrix does not have the stored shape {r}x{c}")
+    for i, row in enumerate(rows):
+        for j, x in enumerate(row):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise ScopeError(f"{where}[{i}][{j}]: a vertex entry must be a number")
+            value = Interval.decimal(x)
+            m[i, j], e[i, j] = value.mid, value.radius
+    return m, e
+
+
+def _claims(data: ResultData) -> Check:
+    """The claimed set of the region and the gamma must be meaningful: alpha >= 0, r > 0,
+    0 < theta < 90 degrees (Eq. (13)), gamma > 0 and mu > 0 (a norm is not negative)."""
+    reg, problems = data.region, []
+    if reg.alpha is not None and reg.alpha < 0:
+        problems.append(f"alpha = {reg.alpha} < 0 (the region would admit unstable poles)")
+    if reg.radius is not None and reg.radius <= 0:
+        problems.append(f"radius = {reg.radius} <= 0 (empty disk)")
+    if reg.theta_deg is not None and not 0 < reg.theta_deg < 90:
+        problems.append(f"theta = {reg.theta_deg} deg is outside (0, 90)")
+    for name, value in (("gamma", data.gamma), ("mu", data.mu)):
+        if value is not None and value <= 0:
+            problems.append(f"{name} = {value} <= 0")
+    return _check("scope.claims", "the claimed region S(alpha, r, theta) and gamma are meaningful "
+                  "(alpha >= 0, r > 0, 0 < theta < 90 deg, gamma > 0)", not problems, {"problems": problems})
 
 
 def _binding(data: ResultData, design: Mapping[str, Any]) -> Check:
@@ -319,6 +368,16 @@ def _binding(data: ResultData, design: Mapping[str, Any]) -> Check:
         want, got = region.get(key), getattr(data.region, key)
         if (want is None) != (got is None) or (want is not None and float(want) != got):
             problems.append(f"region.{key} {want!r} vs stored {got!r}")
+    gain = (design.get("gain") or {}).get("K")
+    if gain is not None:
+        try:
+            same = np.array_equal(np.array(gain, dtype=float), data.K)
+        except (TypeError, ValueError):
+            same = False
+        if not same:
+            problems.append("the audited gain design.gain.K differs from the stored gain.K")
+    elif (data.raw.get("gain") or {}).get("source") == "audit":
+        problems.append("the stored gain is an audit gain but the design gives none")
     return _check("scope.binding", "the results document was made from the given design", not problems,
                   {"design_sha256": mine, "stored_sha256": stored, "problems": problems})
 
@@ -349,14 +408,15 @@ def derive_scope(data: ResultData, design: Mapping[str, Any] | None = None) -> S
     Never raises for a bad scope: the problem becomes a failed or inconclusive ``scope`` check and the
     stored vertices are kept so that the other families still report.
     """
-    extra = [_binding(data, design)] if design is not None else []
+    extra = [_claims(data)] + ([_binding(data, design)] if design is not None else [])
     try:
         source = _source(data, design)
         if source is None:
             scope = _vertex_scope(data, design)
         else:
             scope = _expression_scope(data, *source, _requested_scope(data, design))
-    except (ScopeError, ExpressionError, IntervalError, KeyError, TypeError, ValueError) as exc:
+    except (ScopeError, ExpressionError, IntervalError, KeyError, TypeError, ValueError,
+            OverflowError, IndexError) as exc:
         failed = _check("scope.enclosure", "the physical parameter box could be enclosed by a polytope",
                         None, {"reason": f"{type(exc).__name__}: {exc}"[:500]})
         return Scope("box", f"the parameter box, which could not be enclosed by a polytope ({exc})",
