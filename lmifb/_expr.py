@@ -59,7 +59,10 @@ def _compile(node: ast.AST, names: frozenset[str]) -> Callable[[Mapping[str, Any
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
             raise ExpressionError(f"only numbers are allowed, not {node.value!r}")
-        value = float(node.value)
+        try:
+            value = float(node.value)
+        except OverflowError:
+            raise ExpressionError(f"the number {str(node.value)[:20]}... is too large") from None
         if not math.isfinite(value):
             raise ExpressionError("number is not finite")
         return lambda env: value

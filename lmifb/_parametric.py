@@ -11,6 +11,7 @@ the physical box and a claim holds for their convex hull only.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -20,6 +21,8 @@ from ._affinity import Atom, coordinates, lift_plant
 from ._expr import MAX_MAGNITUDE, Expression, ExpressionError, parse_entry
 from .errors import DesignFileError
 from .model import DEFAULT_MAX_VERTICES, Coordinate, ParametricForm, PlantVertex, Scope
+
+_PARAMETER_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def parse_parameters(raw: Mapping[str, Any], path: str = "$.plant.parameters"
@@ -31,6 +34,11 @@ def parse_parameters(raw: Mapping[str, Any], path: str = "$.plant.parameters"
         where = f"{path}.{name}"
         if name == "pi" or name in ("sqrt", "sin", "cos", "exp"):
             problems.append((where, f"'{name}' is reserved and cannot be a parameter name"))
+            continue
+        if not _PARAMETER_NAME.fullmatch(name):
+            problems.append((where, f"parameter name {name!r} must be a plain ASCII identifier "
+                                    "(letters, digits, '_'; Python folds other characters, so "
+                                    "another name could be read)"))
             continue
         lo, hi = (spec["min"], spec["max"]) if isinstance(spec, dict) else (spec, spec)
         if not all(np.isfinite([lo, hi])):
