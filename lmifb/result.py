@@ -84,6 +84,12 @@ class Design:
 
         return design_loop(self, vertex), realized_loop(self, vertex)
 
+    def _repr_html_(self) -> str:
+        """An HTML table for Jupyter (:mod:`lmifb._notebook`); text is escaped."""
+        from ._notebook import design_html
+
+        return design_html(self)
+
     def to_json(self) -> dict[str, Any]:
         """results.json (without ``certificate`` and ``simulations``, which the CLI adds)."""
         from .augment import augmented_state_names

@@ -152,6 +152,23 @@ class Certificate:
                 "checks": [c.to_json() for c in self.checks],
                 "failed": self.failed, "inconclusive": self.inconclusive, "scope": self.scope}
 
+    def _repr_html_(self) -> str:
+        """The verdict, the scope and every check as an HTML table (Jupyter); all text is escaped."""
+        from html import escape
+
+        def cell(value: float) -> str:
+            return escape(f"{value:.3g}") if math.isfinite(value) else escape(str(value))
+
+        rows = "".join(
+            f"<tr><td><code>{escape(c.id)}</code></td><td>{escape(c.family)}</td>"
+            f"<td><b>{escape(c.status.value)}</b></td><td>{cell(c.margin)}</td><td>{cell(c.tolerance)}</td>"
+            f"<td>{escape(c.title)}</td></tr>" for c in self.checks)
+        return (f"<div><p><b>{escape(self.verdict.value.upper())}</b> ({escape(self.checker)}; "
+                f"{len(self.checks)} checks, {len(self.failed)} failed, {len(self.inconclusive)} "
+                f"inconclusive)</p><p>{escape(self.scope)}</p><table><thead><tr><th>check</th><th>family"
+                "</th><th>status</th><th>margin</th><th>tolerance</th><th>claim</th></tr></thead>"
+                f"<tbody>{rows}</tbody></table></div>")
+
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Certificate:
         return cls(verdict=Verdict(data["verdict"]),

@@ -24,6 +24,7 @@ from lmifb.pipeline import design as design_or_audit
 from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, infeasible_message, outcome_of
 from ._outputs import MANIFEST, write_file_atomically, write_output_folder
+from ._progress import Progress
 from ._solvers import unavailable
 from ._traces import TRACES_FILE, split_traces
 
@@ -105,13 +106,18 @@ def certify(doc: dict[str, Any], design: dict[str, Any] | None = None) -> dict[s
     return proofs_check.verify(json.loads(json.dumps(doc)), design=design).to_json()
 
 
-def simulate_all(doc: dict[str, Any]) -> list[dict[str, Any]] | None:
+def simulate_all(doc: dict[str, Any], progress: Progress | None = None) -> list[dict[str, Any]] | None:
     scenarios = doc["design"].get("scenarios") or []
     if not scenarios:
         return None
     from lmifb.simulation import simulate
 
-    return [run for sc in scenarios for run in simulate(doc, sc)["runs"]]
+    runs = []
+    for k, sc in enumerate(scenarios):
+        if progress is not None:
+            progress.update(f"simulating {k + 1}/{len(scenarios)}: {sc.get('name')}")
+        runs += simulate(doc, sc)["runs"]
+    return runs
 
 
 def render_files(doc: dict[str, Any], html: bool, pdf: bool) -> dict[str, bytes]:
@@ -200,20 +206,24 @@ def _emit_json(payload: dict[str, Any]) -> None:
 def run_verify(args: Any) -> int:
     """lmifb-verify: the whole job."""
     source = args.design
+    progress = Progress.for_args(args)
     try:
-        spec, design = load_and_design(source, args.solver, args.timeout)
+        with progress.stage("designing"):
+            spec, design = load_and_design(source, args.solver, args.timeout)
     except _DESIGN_FAILURES as exc:
         return _design_failed(args, exc, source)
     doc = design.to_json()
     doc["created"] = _now()
     if not args.no_simulate:
         try:
-            doc["simulations"] = simulate_all(doc)
+            with progress.stage("simulating"):
+                doc["simulations"] = simulate_all(doc, progress)
         except DesignFileError as exc:   # a scenario that does not fit the designed loop
             return _design_failed(args, exc, source)
     # certified as written: the traces go to simulations.npz, the checker reads the stored metrics
-    doc["certificate"] = certify(split_traces(doc)[0], _design_document(source))
-    return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name))
+    with progress.stage("certifying with proofs_check (LMIs, grids, exact H-inf norms)"):
+        doc["certificate"] = certify(split_traces(doc)[0], _design_document(source))
+    return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name), progress)
 
 
 def _design_document(source: Any) -> dict[str, Any] | None:
@@ -239,12 +249,13 @@ def _fail(args: Any, outcome: Outcome, message: str) -> int:
     return code
 
 
-def _finish(args: Any, doc: dict[str, Any], out: Path) -> int:
+def _finish(args: Any, doc: dict[str, Any], out: Path, progress: Progress | None = None) -> int:
     cert = doc["certificate"]
     code = exit_code(cert["verdict"])
     written: Path | None = out
     try:
-        write_output_folder(out, render_files(doc, not args.no_html, not args.no_pdf))
+        with (progress or Progress(enabled=False)).stage("writing the outputs and the report"):
+            write_output_folder(out, render_files(doc, not args.no_html, not args.no_pdf))
     except OSError as exc:
         _log(f"{out}: cannot write outputs: {exc.strerror or exc}")
         written, code = None, exit_code(Outcome.WRITE_FAILED)
