@@ -133,3 +133,32 @@ def test_limits_round_trip_through_results_json():
     back = lmifb.Design.from_json(copy.deepcopy(doc))
     assert doc["design"]["limits"] == limits
     assert back.spec.initial_state == (0.1, 0.1, 0.0, 0.0) and back.spec.disturbance_energy is None
+
+
+def test_report_and_cli_words_say_proved_or_not():
+    import reports
+    from lmifb.cli._run import summary
+    from reports._content import header
+
+    box = {"u_max": [5.0], "initial_state": [0.1, 0.1, 0.0, 0.0]}
+    doc = lmifb.synthesize(lmifb.load_design(two_mass("state", box))).to_json()
+    doc["certificate"] = proofs_check.verify(doc).to_json()
+    assert doc["certificate"]["verdict"] == "certified"
+    html = reports.render_html(doc)
+    assert "|u1| ≤ 5: PROVED for x(0) in the box |x_j(0)| ≤ b_j" in html
+    assert "input limit |u1| <= 5: PROVED for x(0) in the box" in summary(doc, doc["certificate"], None)
+
+    no_set = copy.deepcopy(doc)
+    no_set["design"]["limits"] = {"u_max": [5.0]}
+    no_set["simulations"] = [{"name": "kick", "u": [[0.0, 7.5]], "u_command": None,
+                              "metrics": {"peak_u": [7.5]}}]
+    no_set["certificate"] = proofs_check.verify(no_set, exact=False).to_json()
+    words = header(no_set)["limits"]
+    assert words.startswith("|u1| ≤ 5: not proved (no initial-state set stated")
+    assert "simulation peak 7.5 EXCEEDS the limit" in words
+    assert "EXCEEDS u_max" in summary(no_set, no_set["certificate"], None)
+
+    forged = copy.deepcopy(doc)                      # the bound passes, a simulation refutes the design
+    forged["simulations"] = no_set["simulations"]
+    forged["certificate"] = proofs_check.verify(forged, exact=False).to_json()
+    assert "NOT proved" in header(forged)["limits"] and "PROVED for" not in header(forged)["limits"]
