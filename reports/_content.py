@@ -11,7 +11,7 @@ from __future__ import annotations
 import datetime
 from typing import Any
 
-from reports import _matrices
+from reports import _matrices, _plant_point, _runs, _summary, _units
 from reports._format import evidence_summary, number, scientific
 
 _VERDICTS = {
@@ -71,17 +71,19 @@ def build(result: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``header, scope, checks, plant, matrices, controller, simulations`` sections.
+        ``header, summary, scope, checks, plant, matrices, controller, simulations`` sections.
     """
     certificate = result.get("certificate") or {}
     return {
         "header": header(result),
+        "summary": _summary.summary(result),
         "scope": scope(result),
-        "checks": checks(certificate),
+        "checks": checks(certificate, run_names(result)),
         "plant": _matrices.plant_section(result),
         "matrices": _matrices.matrix_section(result),
         "controller": _matrices.controller_words(result),
         "simulations": simulation_rows(result),
+        "simulation_headers": simulation_headers(result),
     }
 
 
@@ -103,7 +105,8 @@ def header(result: dict[str, Any]) -> dict[str, Any]:
         "region": region_words(design.get("region") or {}),
         "limits": _limits_words(result),
         "gamma": number(lmi.get("gamma")), "mu": number(lmi.get("mu")),
-        "gamma_words": _gamma_words(lmi),
+        "gamma_words": _summary.gamma_words(result),
+        "input_units": _input_units(result),
         "solver": _solver_words(solver),
         "checker": str(certificate.get("checker", "—")),
         "date": str(result.get("created") or result.get("date") or "not recorded"),
@@ -125,11 +128,11 @@ def region_words(region: dict[str, Any]) -> str:
     return "; ".join(parts)
 
 
-def _gamma_words(lmi: dict[str, Any]) -> str:
-    """``γ = … (μ = γ² = …)`` or why there is none (Theorem 1: γ² = μ)."""
-    if lmi.get("gamma") is None and lmi.get("mu") is None:
-        return "not applicable (no H∞ constraint in this design)"
-    return f"γ = {number(lmi.get('gamma'))}   (μ = γ² = {number(lmi.get('mu'))})"
+def _input_units(result: dict[str, Any]) -> str:
+    """``Fc in N`` for every input whose unit is stated (empty when none is)."""
+    m = int((result.get("plant") or {}).get("m") or 0)
+    pairs = zip(_units.names(result, "inputs", m, "u"), _units.units(result, "inputs", m), strict=True)
+    return ", ".join(f"{name} in {unit}" for name, unit in pairs if unit)
 
 
 def _limits_words(result: dict[str, Any]) -> str:
@@ -240,9 +243,24 @@ def _affinity_notes(result: dict[str, Any]) -> list[str]:
             f"may be conservative where an enclosure is wider than the true range."]
 
 
-def checks(certificate: dict[str, Any]) -> dict[str, Any]:
-    """Checks grouped by family (reading order), the problem summary and the status counts."""
-    rows = [_check_row(c) for c in certificate.get("checks", [])]
+def run_names(result: dict[str, Any]) -> dict[str, str]:
+    """Stored run name -> the name the report prints (vertices numbered from 1), where they differ."""
+    out = {}
+    for run in _runs.runs_with_metrics(result):
+        shown = _plant_point.display_name(result, run)
+        if shown != str(run.get("name")):
+            out[str(run.get("name"))] = shown
+    return out
+
+
+def checks(certificate: dict[str, Any], names: dict[str, str] | None = None) -> dict[str, Any]:
+    """Checks grouped by family (reading order), the problem summary and the status counts.
+
+    Margins are shown relative to their tolerance (``margin / tolerance``; margins of different
+    families are in different units and are never compared); ``families`` holds each family's
+    smallest relative margin. ``names`` renames simulation runs quoted in the evidence.
+    """
+    rows = [_check_row(c, names or {}) for c in certificate.get("checks", [])]
     order = list(FAMILIES) + sorted({r["family"] for r in rows} - set(FAMILIES))
     groups = []
     for family in order:
@@ -253,37 +271,66 @@ def checks(certificate: dict[str, Any]) -> dict[str, Any]:
     problems = ([r for r in rows if r["status"] == "fail"]
                 + [r for r in rows if r["status"] == "inconclusive"])
     counts = {s: sum(r["status"] == s for r in rows) for s in ("pass", "fail", "inconclusive")}
-    return {"groups": groups, "problems": problems, "counts": counts, "total": len(rows)}
+    families = _summary.family_margins(certificate.get("checks", []))
+    order_of = {family: k for k, family in enumerate(order)}
+    families.sort(key=lambda row: order_of.get(row["family"], len(order_of)))
+    return {"groups": groups, "problems": problems, "counts": counts, "total": len(rows),
+            "families": families}
 
 
-def _check_row(check: dict[str, Any]) -> dict[str, Any]:
-    """One check as display strings."""
+def _check_row(check: dict[str, Any], names: dict[str, str]) -> dict[str, Any]:
+    """One check as display strings (``ratio`` is the margin relative to the tolerance)."""
     status = str(check.get("status", "inconclusive"))
+    evidence = evidence_summary(check.get("evidence"))
+    for stored, shown in names.items():
+        evidence = evidence.replace(stored, shown)
     return {"id": str(check.get("id", "?")), "family": str(check.get("family", "other")),
             "title": str(check.get("title", "")), "status": status,
             "status_word": {"pass": "PASS", "fail": "FAIL"}.get(status, "INCONCLUSIVE"),
+            "ratio": _summary.ratio_words(_summary.relative_margin(check)),
             "margin": scientific(check.get("margin")),
             "tolerance": scientific(check.get("tolerance")),
-            "evidence": evidence_summary(check.get("evidence"))}
+            "evidence": evidence}
 
 
-def simulation_rows(result: dict[str, Any]) -> list[dict[str, str]]:
+def simulation_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
     """Metrics of every simulation run as display strings (empty when there are none).
 
-    An entry of ``result["simulations"]`` is one run, or a scenario whose ``runs`` list holds them.
+    ``settling`` (2 % band, per state) and ``overshoot`` (per position) are lists of
+    ``{"signal", "value"}`` so that every number says which signal it is about.
     """
+    plant = result.get("plant") or {}
+    n, q = int(plant.get("n") or 0), int(plant.get("q") or 0)
     rows = []
-    for entry in result.get("simulations") or []:
-        for sim in entry.get("runs") or [entry]:
-            metrics = sim.get("metrics") or {}
-            within = metrics.get("peak_u_within_limit")
-            rows.append({"name": str(sim.get("name", entry.get("name", "?"))),
-                         "peak_u": _numbers(metrics.get("peak_u")),
-                         "u_max": _numbers(metrics.get("u_max")),
-                         "within": {True: "yes", False: "NO"}.get(within, "—"),
-                         "settling": _numbers(metrics.get("settling_time_s")),
-                         "overshoot": _numbers(metrics.get("overshoot"))})
+    for sim in _runs.runs_with_metrics(result):
+        metrics = sim.get("metrics") or {}
+        within = metrics.get("peak_u_within_limit")
+        settling = _per_signal(metrics.get("settling_time_s"), _units.names(result, "states", n, "x"))
+        overshoot = _per_signal(metrics.get("overshoot"), _units.names(result, "states", n, "x")[:q])
+        rows.append({"name": _plant_point.display_name(result, sim),
+                     "peak_u": _numbers(metrics.get("peak_u")),
+                     "u_max": _numbers(metrics.get("u_max")),
+                     "within": ("yes" if within else "NO") if isinstance(within, bool) else "—",
+                     "settling": settling, "overshoot": overshoot})
     return rows
+
+
+def simulation_headers(result: dict[str, Any]) -> dict[str, str]:
+    """Column headings of the simulation metrics, with the input's unit when it is stated."""
+    m = int((result.get("plant") or {}).get("m") or 0)
+    unit = _units.shared_unit(result, "inputs", m)
+    return {"peak_u": _units.with_unit("peak |u|", unit), "u_max": _units.with_unit("u_max", unit),
+            "settling": "settling time (s), per state (2 % band)",
+            "overshoot": "overshoot (fraction of the initial deviation), per position"}
+
+
+def _per_signal(values: Any, names: list[str]) -> list[dict[str, str]]:
+    """``[{"signal", "value"}]`` for a per-signal metric list (a scalar is about the first signal)."""
+    if values is None:
+        return []
+    values = values if isinstance(values, (list, tuple)) else [values]
+    return [{"signal": names[i] if i < len(names) else f"signal {i + 1}", "value": number(v, 4)}
+            for i, v in enumerate(values)]
 
 
 def _numbers(values: Any) -> str:

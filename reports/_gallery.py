@@ -40,9 +40,9 @@ def report_figures(result: dict[str, Any]) -> tuple[list[tuple[str, Any]], list[
                      "output (ny = 0), so there is no w → y transfer.")
     else:
         found.append((figures.sigma_caption(result), sigma))
-    if result.get("simulations"):
-        found.extend(_simulation_figures(result))
-    else:
+    simulated = _simulation_figures(result)
+    found.extend(simulated)
+    if not simulated:
         from reports import _responses
 
         found.extend(_responses.default_response_figures(result))

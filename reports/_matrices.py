@@ -52,8 +52,13 @@ def parameter_rows(parametric: dict[str, Any] | None) -> list[dict[str, str]]:
         else:
             span, kind = f"[{number(spec.get('min'))}, {number(spec.get('max'))}]", "interval"
         rows.append({"name": str(name), "span": span, "kind": kind,
-                     "affine": {True: "yes", False: "no"}.get(affine.get(name), "—")})
+                     "affine": _yes_no(affine.get(name))})
     return rows
+
+
+def _yes_no(value: Any) -> str:
+    """``yes`` / ``no`` for a boolean, ``—`` for anything else."""
+    return {True: "yes", False: "no"}[value] if isinstance(value, bool) else "—"
 
 
 def _vertex(plant: dict[str, Any], index: int, vertex: dict[str, Any]) -> dict[str, Any]:
@@ -98,7 +103,7 @@ def _gain_note(result: dict[str, Any]) -> str:
     kind = (result.get("design") or {}).get("feedback")
     return {"position": "K_tp = [K1 K2 K3] (Eq. (21))",
             "velocity": "K_tv = [K3 K1, K3 K2, −K3] (Eq. (41))",
-            "state": "u = −K x (Eq. (5))"}.get(kind, "")
+            "state": "u = −K x (Eq. (5))"}.get(str(kind), "")
 
 
 def _controller_tables(result: dict[str, Any]) -> list[dict[str, Any]]:

@@ -26,8 +26,7 @@ def _font_paths() -> dict[str, str] | None:
     import matplotlib
 
     root = os.path.join(matplotlib.get_data_path(), "fonts", "ttf")
-    files = {"": "DejaVuSans.ttf", "B": "DejaVuSans-Bold.ttf", "I": "DejaVuSans-Oblique.ttf",
-             "mono": "DejaVuSansMono.ttf"}
+    files = {"": "DejaVuSans.ttf", "B": "DejaVuSans-Bold.ttf", "mono": "DejaVuSansMono.ttf"}
     paths = {k: os.path.join(root, f) for k, f in files.items()}
     return paths if all(os.path.exists(p) for p in paths.values()) else None
 
@@ -37,6 +36,11 @@ def _document(title: str, footer: str):
     from fpdf import FPDF
 
     class _Report(FPDF):
+        #: Whether the Unicode (DejaVu) fonts are loaded, and the families in use.
+        unicode: bool = False
+        sans: str = "Helvetica"
+        mono: str = "Courier"
+
         def footer(self) -> None:
             """Design name and verdict on the left, page number on the right of every page."""
             self.set_y(-11)
@@ -57,7 +61,7 @@ def _document(title: str, footer: str):
     paths = _font_paths()
     pdf.unicode = paths is not None
     if paths:
-        for style in ("", "B", "I"):
+        for style in ("", "B"):
             pdf.add_font("DejaVu", style, paths[style])
         pdf.add_font("DejaVuMono", "", paths["mono"])
     pdf.sans, pdf.mono = ("DejaVu", "DejaVuMono") if paths else ("Helvetica", "Courier")
@@ -115,9 +119,23 @@ def _title_block(pdf: Any, h: dict[str, Any]) -> None:
     _pdf_tables.key_value_table(pdf, [
         ("Feedback", h["feedback"]), ("Objective", h["objective"]), ("Mode", h["mode"]),
         ("H∞ bound γ", h["gamma_words"]), ("Pole region", h["region"]),
-        ("Input limits", h["limits"]), ("Solver", h["solver"]), ("Checker", h["checker"]),
+        ("Input limits", h["limits"] + (f" ({h['input_units']})" if h["input_units"] else "")),
+        ("Solver", h["solver"]), ("Checker", h["checker"]),
         ("Design date", h["date"]), ("Report rendered", h["rendered"]),
         ("Versions", f"{h['versions']} · schema {h['schema']}")])
+
+
+def _summary_section(pdf: Any, summary: dict[str, Any]) -> None:
+    """The plain-language summary: gain, γ, worst pole per vertex, peak input per simulation."""
+    _heading(pdf, "In short")
+    pairs = [("Gain", summary["gain"]), ("H∞ bound", summary["gamma"])]
+    pairs += [(p["vertex"], f"{p['text']} — {p['inside']}, {p['proof']}") for p in summary["poles"]]
+    if summary["inputs"]:
+        pairs += [("Peak input" if k == 0 else "", line) for k, line in enumerate(summary["inputs"])]
+    else:
+        pairs.append(("Peak input", "the design file has no simulation; see the default responses "
+                                    "in section 5"))
+    _pdf_tables.key_value_table(pdf, pairs, 26)
 
 
 def _scope_section(pdf: Any, scope: dict[str, Any]) -> None:
@@ -136,6 +154,15 @@ def _checks_section(pdf: Any, checks: dict[str, Any]) -> None:
                     f"{counts['inconclusive']} inconclusive. A check passes when its margin exceeds "
                     f"its tolerance, fails below minus the tolerance, and is inconclusive between.",
                8.5, _MUTED)
+    if checks["families"]:
+        _paragraph(pdf, "Smallest margin of each family, relative to its tolerance (margins of "
+                        "different families are in different units and are not compared; ∞× tol: "
+                        "the tolerance is zero)", 8.5, _MUTED)
+        _pdf_tables.grid_table(
+            pdf, ["family", "checks", "margin / tol", "margin", "tolerance", "at check"],
+            [[f["family"], str(f["count"]), f["ratio"], f["margin"], f["tolerance"], f["id"]]
+             for f in checks["families"]],
+            (30, 14, 24, 22, 22, 68), ("LEFT", "RIGHT", "RIGHT", "RIGHT", "RIGHT", "LEFT"))
     if checks["problems"]:
         _paragraph(pdf, f"{len(checks['problems'])} check(s) did not pass:", 9.5,
                    _pdf_tables.STATUS_COLOURS["fail"][0], "B")
@@ -178,7 +205,7 @@ def _plant_section(pdf: Any, plant: dict[str, Any]) -> None:
 
 
 def _figures_section(pdf: Any, pngs: list[tuple[str, bytes, float]], notes: list[str],
-                     simulations: list[dict[str, str]]) -> None:
+                     simulations: list[dict[str, Any]], headers: dict[str, str]) -> None:
     """Section 5: figures (PNG), absent-figure notes and the simulation metrics."""
     _heading(pdf, "5. Figures")
     for note in notes:
@@ -190,11 +217,18 @@ def _figures_section(pdf: Any, pngs: list[tuple[str, bytes, float]], notes: list
         pdf.image(io.BytesIO(png), x=pdf.l_margin + (pdf.epw - width) / 2, w=width)
         _paragraph(pdf, f"Figure {k}. {caption}", 8, _MUTED)
     if simulations:
+        _keep_together(pdf, 30.0)
         _paragraph(pdf, "Simulation metrics", 9.5, _INK, "B")
-        _pdf_tables.key_value_table(pdf, [(s["name"], f"peak |u| {s['peak_u']};  u_max {s['u_max']} "
-                                           f"(within: {s['within']});  settling {s['settling']} s;  "
-                                           f"overshoot {s['overshoot']}")
-                                          for s in simulations], 40)
+
+        def pairs(values: list[dict[str, str]]) -> str:
+            return "\n".join(f"{v['signal']}: {v['value']}" for v in values) or "—"
+
+        _pdf_tables.grid_table(
+            pdf, ["simulation", headers["peak_u"], headers["u_max"], "within limit",
+                  headers["settling"], headers["overshoot"]],
+            [[s["name"], s["peak_u"], s["u_max"], s["within"], pairs(s["settling"]),
+              pairs(s["overshoot"])] for s in simulations],
+            (46, 20, 18, 16, 42, 38), ("LEFT", "RIGHT", "RIGHT", "CENTER", "LEFT", "LEFT"))
 
 
 def _controller_section(pdf: Any, c: dict[str, Any]) -> None:
@@ -236,12 +270,13 @@ def render_pdf(result: dict[str, Any], rendered: tuple[list[dict[str, Any]], lis
     pdf = _document(f"{h['verdict']} — {h['name']}", f"lmifb design report · {h['name']} · {h['verdict']}")
     pdf.add_page()
     _title_block(pdf, h)
+    _summary_section(pdf, view["summary"])
     _scope_section(pdf, view["scope"])
     _checks_section(pdf, view["checks"])
     _plant_section(pdf, view["plant"])
     _keep_together(pdf, 14.0 + _pdf_tables.flow_height(pdf, view["matrices"]))
     _heading(pdf, "4. Gains and controller matrices")
     _pdf_tables.matrix_flow(pdf, view["matrices"])
-    _figures_section(pdf, pngs, notes, view["simulations"])
+    _figures_section(pdf, pngs, notes, view["simulations"], view["simulation_headers"])
     _controller_section(pdf, view["controller"])
     return bytes(pdf.output())

@@ -16,17 +16,19 @@ _GAP = 6.0
 
 
 def check_table(pdf: Any, rows: list[dict[str, str]], evidence: bool = False) -> None:
-    """Draw checks as a table: id, title (optionally with evidence), status, margin, tolerance."""
+    """Draw checks as a table: id, title (optionally with evidence), status, margin / tolerance,
+    and the raw margin and tolerance."""
     from fpdf.fonts import FontFace
 
     pdf.set_fill_color(255, 255, 255)  # cells without a style must not inherit a colour
     pdf.set_font(pdf.sans, size=7.5)
     heading = FontFace(emphasis="BOLD", color=(91, 101, 112), fill_color=(245, 247, 249))
-    with pdf.table(col_widths=(40, 80, 22, 19, 19), text_align=("LEFT", "LEFT", "CENTER", "RIGHT", "RIGHT"),
+    with pdf.table(col_widths=(38, 70, 20, 20, 16, 16),
+                   text_align=("LEFT", "LEFT", "CENTER", "RIGHT", "RIGHT", "RIGHT"),
                    borders_layout="HORIZONTAL_LINES", line_height=3.8, headings_style=heading,
                    padding=(0.8, 1.2)) as table:
         header = table.row()
-        for title in ("id", "check", "status", "margin", "tolerance"):
+        for title in ("id", "check", "status", "margin / tol", "margin", "tolerance"):
             header.cell(title)
         for check in rows:
             text, fill = STATUS_COLOURS.get(check["status"], STATUS_COLOURS["inconclusive"])
@@ -35,8 +37,29 @@ def check_table(pdf: Any, rows: list[dict[str, str]], evidence: bool = False) ->
             title = check["title"] + (f"\n{check['evidence']}" if evidence and check["evidence"] else "")
             row.cell(pdf.clean(title))
             row.cell(check["status_word"], style=FontFace(emphasis="BOLD", color=text, fill_color=fill))
+            row.cell(pdf.clean(check["ratio"]), style=FontFace(family=pdf.mono, size_pt=6.8))
             row.cell(pdf.clean(check["margin"]), style=FontFace(family=pdf.mono, size_pt=6.8))
             row.cell(pdf.clean(check["tolerance"]), style=FontFace(family=pdf.mono, size_pt=6.8))
+    pdf.ln(1.5)
+
+
+def grid_table(pdf: Any, headings: list[str], rows: list[list[str]], widths: tuple[float, ...],
+               align: tuple[str, ...]) -> None:
+    """A table with a heading row and wrapped cells (a cell's lines are separated by newlines)."""
+    from fpdf.fonts import FontFace
+
+    pdf.set_fill_color(255, 255, 255)
+    pdf.set_font(pdf.sans, size=7.5)
+    heading = FontFace(emphasis="BOLD", color=(91, 101, 112), fill_color=(245, 247, 249))
+    with pdf.table(col_widths=widths, text_align=align, borders_layout="HORIZONTAL_LINES",
+                   line_height=3.8, headings_style=heading, padding=(0.8, 1.2)) as table:
+        header = table.row()
+        for title in headings:
+            header.cell(pdf.clean(title))
+        for values in rows:
+            row = table.row()
+            for value in values:
+                row.cell(pdf.clean(value))
     pdf.ln(1.5)
 
 
@@ -47,7 +70,8 @@ def key_value_table(pdf: Any, pairs: list[tuple[str, str]], key_width: float = 3
         pdf.set_text_color(91, 101, 112)
         pdf.cell(key_width, 4.6, pdf.clean(key))
         pdf.set_text_color(29, 35, 43)
-        pdf.multi_cell(pdf.epw - key_width, 4.6, pdf.clean(value), new_x="LMARGIN", new_y="NEXT")
+        pdf.multi_cell(pdf.epw - key_width, 4.6, pdf.clean(value), new_x="LMARGIN", new_y="NEXT",
+                       align="L")
 
 
 def _column_widths(pdf: Any, table: dict[str, Any]) -> tuple[float, list[float]]:

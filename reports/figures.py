@@ -25,8 +25,6 @@ _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
 _REGION_COLOUR = "#2e7d32"
 
 
-_STYLE = {"font.family": "DejaVu Sans", "font.size": 9, "svg.fonttype": "none",
-          "axes.spines.top": False, "axes.spines.right": False, "svg.hashsalt": "lmifb-report"}
 #: Pixel width of a raster figure: the PDF prints figures 165 mm wide, ~130 px per inch there.
 RASTER_WIDTH_PX = 840
 
@@ -35,7 +33,9 @@ def _style() -> None:
     """The report's matplotlib style (fonts, spines), set once on the global rcParams."""
     import matplotlib
 
-    matplotlib.rcParams.update(_STYLE)
+    matplotlib.rcParams.update({"font.family": "DejaVu Sans", "font.size": 9, "svg.fonttype": "none",
+                                "axes.spines.top": False, "axes.spines.right": False,
+                                "svg.hashsalt": "lmifb-report"})
 
 
 def _pyplot():

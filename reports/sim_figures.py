@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from reports import _plant_point, _units, figures
+from reports import _runs as _runs_module
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -32,17 +33,8 @@ _BINS = 350
 
 
 def simulation_runs(result: dict[str, Any]) -> list[dict[str, Any]]:
-    """Every simulated run of ``result["simulations"]``: the one place this module reads them.
-
-    An entry is one run (it has ``t``) or a scenario whose ``runs`` list holds them.
-    """
-    runs: list[dict[str, Any]] = []
-    for entry in result.get("simulations") or []:
-        if isinstance(entry, dict) and "runs" in entry:
-            runs.extend(entry["runs"])
-        elif isinstance(entry, dict) and "t" in entry:
-            runs.append(entry)
-    return runs
+    """The runs of ``result["simulations"]`` that can be drawn: the one reader of this module."""
+    return _runs_module.runs_with_traces(result)
 
 
 def _runs(result: dict[str, Any]) -> Iterator[dict[str, Any]]:

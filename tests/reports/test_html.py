@@ -128,7 +128,9 @@ def test_simulations_without_the_figure_module(pendulum_result, monkeypatch):
     result["simulations"] = [{"name": "s1", "metrics": {"peak_u": [1.0], "u_max": [2.0],
                                                         "settling_time_s": 1.0, "overshoot": 0.1}}]
     html = reports.render_html(result)
-    assert "Simulation metrics" in html and html.count('<img class="figure"') == 1
+    # the pole map and the default initial-condition response (no run can be drawn)
+    assert "Simulation metrics" in html and html.count('<img class="figure"') == 2
+    assert "Default initial-condition response" in html
 
 
 def test_state_feedback_baseline_renders(pendulum_result):
@@ -180,7 +182,10 @@ def test_scenarios_with_runs_render_with_the_real_figure_module(pendulum_result)
     result = copy.deepcopy(pendulum_result)
     result["simulations"] = [_scenario()]
     html = reports.render_html(result)
-    assert "release @ m = 0.11" in html and "1.3, —" in html and ">yes<" in html
+    assert "release @ m = 0.11" in html and ">yes<" in html
+    # every settling time names its state: phi settles in 1.3 s, phi_dot does not settle (None)
+    assert re.search(r'<span>phi</span> <span class="num">1\.3</span>', html)
+    assert re.search(r'<span>phi_dot</span> <span class="num">—</span>', html)
     assert html.count('<img class="figure"') >= 2
     assert "<script" not in html.lower()
     assert reports.render_pdf(result).startswith(b"%PDF")
