@@ -72,3 +72,13 @@ def test_without_the_option_design_files_are_not_tests(pytester, designs):
     result.assert_outcomes(passed=1)                 # only test_ordinary.py
     both = pytester.runpytest_subprocess(str(designs / "test_ordinary.py"), "--lmifb", str(designs / "nested"), *FAST)
     both.assert_outcomes(passed=1, failed=1)
+
+
+def test_the_readme_shows_the_gate_with_the_options_the_plugin_has():
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## Use it as a CI gate", 1)[1].split("\n## ", 1)[0]
+    source = (ROOT / "lmifb" / "pytest_plugin.py").read_text()
+    options = {o for o in ("--lmifb-allow-inconclusive", "--lmifb-no-simulate", "--lmifb-timeout") if o in section}
+    assert "pytest --lmifb" in section and "--junitxml" in section and "runs-on:" in section
+    assert options == {"--lmifb-allow-inconclusive", "--lmifb-no-simulate", "--lmifb-timeout"}
+    assert all(f'"{o}"' in source for o in options)
