@@ -86,11 +86,18 @@ def _parameters(doc: dict[str, Any]) -> dict[str, Fraction]:
         out["alpha"] = Fraction(float(region["alpha"]))
     if region.get("radius") is not None:
         out["radius"] = Fraction(float(region["radius"]))
+        if out["radius"] <= 0:
+            raise _Malformed("radius must be positive")
     if region.get("theta_deg") is not None:
-        t = math.radians(float(region["theta_deg"]))
+        theta = float(region["theta_deg"])
+        if not 0.0 < theta < 90.0:
+            raise _Malformed(f"theta_deg = {theta} is outside (0, 90): (16) divided by sin(theta) "
+                             "is not the sector LMI there")
+        t = math.radians(theta)
         cot = math.cos(t) / math.sin(t)
-        # a dyadic lower bound of cot(theta), far below the float error (see the module docstring)
-        out["cot"] = Fraction(cot - 1e-12 * (1 + abs(cot) + 1 / math.sin(t) ** 2))
+        # a dyadic t with 0 <= t <= cot(theta), below it by far more than the float error (module
+        # docstring): infeasibility at t implies infeasibility at cot(theta)
+        out["cot"] = Fraction(max(cot - 1e-12 * (1 + cot + 1 / math.sin(t) ** 2), 0.0))
     return out
 
 

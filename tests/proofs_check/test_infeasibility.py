@@ -155,3 +155,15 @@ def test_malformed_certificate_fails_with_a_reason():
     check = check_infeasibility(doc)[0]
     assert check.status is Status.FAIL and "malformed" in check.evidence["reason"]
     assert check_infeasibility({"schema": "other"})[0].status is Status.FAIL
+
+
+@pytest.mark.parametrize("theta", [0.0, 90.0, 120.0, -30.0])
+def test_sector_outside_0_90_is_refused(theta):
+    """(16) divided by sin(theta) and the bound t <= cot(theta) are only the sector LMI for theta in
+    (0, 90); a certificate elsewhere proves nothing about the design."""
+    vertices = [_pendulum(m) for m in (0.09, 0.11)]
+    cert = _alternative(vertices, "position", {"alpha": 2.0, "radius": 40.0, "theta_deg": 1.0})
+    doc = _doc(vertices, "position", {"alpha": 2.0, "radius": 40.0, "theta_deg": theta}, cert)
+    checks = _by_id(check_infeasibility(doc))
+    assert checks["infeasibility.certificate"].status is Status.FAIL
+    assert "outside (0, 90)" in checks["infeasibility.certificate"].evidence["reason"]
