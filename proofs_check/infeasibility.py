@@ -250,10 +250,13 @@ def _face_space(n, Z0f, blocks, cut: float, tol: float, denominator: int):
 
 
 def _verify(A_list, B_list, params, Z0, blocks, psd_parts) -> tuple[bool, str, float]:
+    """Exactly: adjoint zero, every ``psd_parts`` matrix PSD (the ``Z``'s, or the ``Y``'s of
+    ``Z = U Y U^T``), and one of the actual ``Z``'s non-zero (checked on the ``Z``'s themselves: a
+    non-zero ``Y`` can give ``U Y U^T = 0``)."""
     GX, GM = _adjoint(A_list, B_list, params, Z0, blocks)
     if any(x != 0 for x in GX.ravel()) or any(x != 0 for x in GM.ravel()):
         return False, "the adjoint of the corrected certificate is not exactly zero", math.nan
-    smallest, nonzero = math.inf, False
+    smallest = math.inf
     for P in psd_parts:
         if P.shape[0] == 0:
             continue
@@ -261,9 +264,8 @@ def _verify(A_list, B_list, params, Z0, blocks, psd_parts) -> tuple[bool, str, f
         if not ok:
             return False, "a corrected Z is not positive semidefinite (exact LDL^T)", math.nan
         if piv is not None:
-            nonzero = True
             smallest = min(smallest, float(piv))
-    if not nonzero:
+    if not any(x != 0 for Z in [Z0] + [Z for _, _, Z in blocks] for x in Z.ravel()):
         return False, "every corrected Z is zero", math.nan
     return True, "", smallest
 

@@ -167,3 +167,21 @@ def test_sector_outside_0_90_is_refused(theta):
     checks = _by_id(check_infeasibility(doc))
     assert checks["infeasibility.certificate"].status is Status.FAIL
     assert "outside (0, 90)" in checks["infeasibility.certificate"].evidence["reason"]
+
+
+def test_a_nonzero_face_coordinate_with_zero_z_is_not_a_certificate():
+    """``Z = U Y U^T`` with a rank-deficient ``U`` can vanish for a non-zero PSD ``Y``: the
+    non-zero test must look at the ``Z``'s (the all-zero certificate proves nothing)."""
+    from fractions import Fraction
+
+    from proofs_check import infeasibility as inf
+
+    plant = _uncontrollable_plant()
+    doc = _doc([plant], "state", {"alpha": 10.0}, {"Z0": np.zeros((4, 4)).tolist(), "blocks": [
+        {"family": "alpha", "vertex": 1, "Z": np.zeros((4, 4)).tolist()}]})
+    A_list, B_list, Z0f, blocks = inf._parse(doc)
+    zero = np.full((4, 4), Fraction(0), dtype=object)
+    Y = np.array([[Fraction(1), Fraction(-1)], [Fraction(-1), Fraction(1)]], dtype=object)  # PSD
+    ok, reason, _ = inf._verify(A_list, B_list, inf._parameters(doc), zero, [("alpha", 0, zero)], [Y])
+    assert not ok and reason == "every corrected Z is zero"
+    assert check_infeasibility(doc)[-1].status is Status.FAIL
