@@ -77,14 +77,33 @@ def tables(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def section(data: dict[str, Any] | None) -> list[str]:
+    """The section of docs/benchmarks.md (``make_report.py``) from ``results/pdlf.json``."""
+    lines = ["## 8. Parameter-dependent certificates", ""]
+    if not data:
+        return lines + ["_no results_", ""]
+    starts = next(iter(data.values())).get("starts")
+    lines += [f"`benchmarks/pdlf_examples.py` (issue 15): every shipped synthesis example designed with the "
+              "common X of Theorems 1-2 and with `\"certificate\": \"parameter-dependent\"`, each gain then "
+              f"analysed by `lmifb.analyze` ({starts} Sobol starts plus the box corners, bounded Nelder-Mead "
+              "from the 3 best). *sampled*: the worst value attained by a plant of the physical box (a lower "
+              "bound of the worst case; decay rate: an upper bound); *common-X* / *PDLF*: certified bounds "
+              "of the same gain proved by proofs_check.pdlf (decay rate: lower bounds); ratio = upper / "
+              "lower. The printed gamma of a common-X design is Theorem 1 with the X shared by the region "
+              "LMIs; the PD design prints its PDLF-proved gamma.", ""]
+    return lines + tables(list(data.values())).splitlines() + [""]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--starts", type=int, default=32)
     args = parser.parse_args()
-    rows = [run_example(name, args.starts) for name in EXAMPLES]
-    path = ROOT / "benchmarks" / "results" / "pdlf.json"
-    path.write_text(json.dumps({"starts": args.starts, "rows": rows}, indent=1, allow_nan=False))
-    print(tables(rows))
+    data = {}
+    for name in EXAMPLES:
+        data[name] = {**run_example(name, args.starts), "starts": args.starts}
+        (ROOT / "benchmarks" / "results" / "pdlf.json").write_text(
+            json.dumps(data, indent=1, allow_nan=False) + "\n")
+    print("\n".join(section(data)))
 
 
 if __name__ == "__main__":
