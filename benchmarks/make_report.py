@@ -414,6 +414,7 @@ def main() -> int:
     grid_eigenvalues_section(body)
     exact_ldl_section(body)
     command_line_section(body, targets)
+    body += __import__("pdlf_examples").section(load("pdlf"))
     lines += ["## Targets", ""]
     lines += table(["target", "measured", "met"],
                    [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets])
