@@ -121,6 +121,8 @@ def _parse(doc: dict[str, Any]) -> tuple[list[np.ndarray], list[np.ndarray], np.
         B_list.append(_fr(aug.B))
     n = A_list[0].shape[0]
     Z0 = np.asarray(cert.get("Z0"), dtype=float).reshape(n, n)
+    if not np.all(np.isfinite(Z0)):
+        raise _Malformed("non-finite entries in Z0")
     blocks = []
     for b in cert.get("blocks") or []:
         fam, i = b.get("family"), int(b.get("vertex"))
@@ -128,6 +130,8 @@ def _parse(doc: dict[str, Any]) -> tuple[list[np.ndarray], list[np.ndarray], np.
         if not 1 <= i <= len(A_list):
             raise _Malformed(f"block refers to vertex {i}, the plant has {len(A_list)}")
         Z = np.asarray(b.get("Z"), dtype=float).reshape(size, size)
+        if not np.all(np.isfinite(Z)):
+            raise _Malformed(f"non-finite entries in the {fam} block of vertex {i}")
         if fam == "theta":   # a certificate of (16) is one of (16) / sin(theta) times sin(theta)
             Z = Z * math.sin(math.radians(float((doc.get("region") or {})["theta_deg"])))
         blocks.append((fam, i - 1, Z))
@@ -301,7 +305,7 @@ def check_infeasibility(doc: dict[str, Any]) -> list[Check]:
     try:
         A_list, B_list, Z0f, blocks = _parse(doc)
         params = _parameters(doc)
-    except (_Malformed, KeyError, TypeError, ValueError) as exc:
+    except (_Malformed, KeyError, TypeError, ValueError, OverflowError, AttributeError) as exc:
         return [Check(id="infeasibility.certificate", family="infeasibility", title=title,
                       status=Status.FAIL, margin=-math.inf, tolerance=0.0,
                       evidence={"reason": f"malformed certificate: {exc}"})]

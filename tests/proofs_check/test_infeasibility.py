@@ -185,3 +185,19 @@ def test_a_nonzero_face_coordinate_with_zero_z_is_not_a_certificate():
     ok, reason, _ = inf._verify(A_list, B_list, inf._parameters(doc), zero, [("alpha", 0, zero)], [Y])
     assert not ok and reason == "every corrected Z is zero"
     assert check_infeasibility(doc)[-1].status is Status.FAIL
+
+
+@pytest.mark.parametrize("mutate", [
+    lambda d: d["certificate"]["blocks"][0].update(Z=[[float("inf")] * 4] * 4),
+    lambda d: d["region"].update(alpha=float("inf")),
+    lambda d: d["certificate"].update(blocks="x"),
+    lambda d: d.update(plant=None),
+    lambda d: d["certificate"]["blocks"][0].update(vertex="a"),
+    lambda d: d["certificate"].update(Z0=None),
+], ids=["inf-Z", "inf-alpha", "blocks-not-a-list", "no-plant", "bad-vertex", "no-Z0"])
+def test_hostile_documents_fail_without_crashing(mutate):
+    plant = _uncontrollable_plant()
+    doc = _doc([plant], "state", {"alpha": 10.0}, _alternative([plant], "state", {"alpha": 10.0}))
+    mutate(doc)
+    checks = check_infeasibility(doc)
+    assert checks[-1].status is Status.FAIL
