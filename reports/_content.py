@@ -106,7 +106,6 @@ def header(result: dict[str, Any]) -> dict[str, Any]:
         "limits": _limits_words(result),
         "gamma": number(lmi.get("gamma")), "mu": number(lmi.get("mu")),
         "gamma_words": _summary.gamma_words(result),
-        "input_units": _input_units(result),
         "solver": _solver_words(solver),
         "checker": str(certificate.get("checker", "—")),
         "date": str(result.get("created") or result.get("date") or "not recorded"),
@@ -126,13 +125,6 @@ def region_words(region: dict[str, Any]) -> str:
     if region.get("theta_deg") is not None:
         parts.append(f"sector |Im s| < −Re s·tan {number(region['theta_deg'])}°")
     return "; ".join(parts)
-
-
-def _input_units(result: dict[str, Any]) -> str:
-    """``Fc in N`` for every input whose unit is stated (empty when none is)."""
-    m = int((result.get("plant") or {}).get("m") or 0)
-    pairs = zip(_units.names(result, "inputs", m, "u"), _units.units(result, "inputs", m), strict=True)
-    return ", ".join(f"{name} in {unit}" for name, unit in pairs if unit)
 
 
 def _limits_words(result: dict[str, Any]) -> str:

@@ -119,7 +119,7 @@ def _title_block(pdf: Any, h: dict[str, Any]) -> None:
     _pdf_tables.key_value_table(pdf, [
         ("Feedback", h["feedback"]), ("Objective", h["objective"]), ("Mode", h["mode"]),
         ("H∞ bound γ", h["gamma_words"]), ("Pole region", h["region"]),
-        ("Input limits", h["limits"] + (f" ({h['input_units']})" if h["input_units"] else "")),
+        ("Input limits", h["limits"]),
         ("Solver", h["solver"]), ("Checker", h["checker"]),
         ("Design date", h["date"]), ("Report rendered", h["rendered"]),
         ("Versions", f"{h['versions']} · schema {h['schema']}")])

@@ -264,9 +264,9 @@ def sigma_plot(result: dict[str, Any]) -> Figure | None:
         if not stable:
             label += "\n(unstable: not an H∞ norm)"
         line = ax.plot(omega, sigma, lw=1.3, label=label)[0]
-        ax.plot([0.0], [sigma[0]], "o", ms=3.5, color=line.get_color())  # the DC value
+        ax.plot([0.0], [sigma[0]], "o", ms=4.5, color=line.get_color(), clip_on=False, zorder=5)
     for value, words, style in gamma_lines(result):
-        ax.axhline(value, lw=1.1, label=f"{words} = {value:.4g}", **style)
+        ax.axhline(value, lw=1.1, label=f"{words}:\n{value:.4g}", **style)
     finite = [p for p in peaks if np.isfinite(p)] + [v for v, _, _ in gamma_lines(result)]
     top = max(finite + [0.0])
     ax.set_yscale("log")
@@ -287,7 +287,7 @@ def sigma_caption(result: dict[str, Any]) -> str:
              "frequency (symlog axis: linear from ω = 0, the dots at DC, logarithmic above); the "
              "legend's peak is taken on a grid that contains each vertex's exact peak frequency "
              "from the certificate (hinf.v* checks) when there is one.")
-    lines = [words_ for _, words_, _ in gamma_lines(result)]
+    lines = [f"{words_.replace(chr(10), ' ')} = {value:.4g}" for value, words_, _ in gamma_lines(result)]
     if not lines:
         return words + " No γ line: this design has no H∞ constraint."
     return words + " Horizontal lines: " + "; ".join(lines) + "."
@@ -298,15 +298,15 @@ def gamma_lines(result: dict[str, Any]) -> list[tuple[float, str, dict[str, Any]
     out = []
     gamma = _gamma(result)
     if gamma is not None:
-        out.append((gamma, "γ (design bound, Theorem 1)", {"color": "#b3261e", "ls": "--"}))
+        out.append((gamma, "γ, design bound (Theorem 1)", {"color": "#b3261e", "ls": "--"}))
     else:
         audit = audit_gamma(result)
         if audit is not None:
-            out.append((audit, "γ certified for the given K (lyapunov.hinf)",
+            out.append((audit, "γ certified for the given K\n(lyapunov.hinf)",
                         {"color": "#b3261e", "ls": "--"}))
     floor = _closed_loop.structural_floor(result)
     if floor is not None:
-        out.append((floor, "structural floor σ̄(G − C A⁻¹ H) (velocity feedback)",
+        out.append((floor, "structural floor (velocity\nfeedback) σ̄(G − C A⁻¹ H)",
                     {"color": "#555555", "ls": ":"}))
     return out
 

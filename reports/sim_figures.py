@@ -27,9 +27,11 @@ if TYPE_CHECKING:  # pragma: no cover
 _DESIGN_STYLE = {"linestyle": "--", "linewidth": 1.0, "color": "black", "alpha": 0.7}
 _SWITCH_STYLE = {"color": "grey", "linestyle": ":", "linewidth": 1.0}
 _OPEN_STYLE = {"color": "#9a9a9a", "linewidth": 0.8}
-#: A trace with more sign changes than this is drawn as its envelope (a chirp is otherwise a band).
-_DENSE = 120
-_BINS = 350
+#: A trace with more sign changes than this, sustained over the run, is drawn as its envelope (a
+#: chirp is otherwise a solid band); ringing that decays between road steps stays a line.
+_DENSE = 150
+_SUSTAINED = 0.2
+_BINS = 100
 
 
 def simulation_runs(result: dict[str, Any]) -> list[dict[str, Any]]:
@@ -68,9 +70,17 @@ def _switch_line(ax, run: dict[str, Any]) -> None:
 
 
 def is_dense(signal: np.ndarray) -> bool:
-    """True when a trace oscillates too often to be read as a line at the report's width."""
+    """True when a trace oscillates too often, and for most of the run, to be read as a line.
+
+    Dense: more than ``_DENSE`` sign changes about the median, and the median over time windows of
+    the window's range above ``_SUSTAINED`` of the whole range (a sustained oscillation).
+    """
     centred = signal - np.median(signal)
-    return int(np.count_nonzero(np.diff(np.signbit(centred)))) > _DENSE
+    if int(np.count_nonzero(np.diff(np.signbit(centred)))) <= _DENSE:
+        return False
+    _, lower, upper = envelope(np.arange(signal.size, dtype=float), signal)
+    spread = float(np.ptp(signal))
+    return spread > 0 and float(np.median(upper - lower)) > _SUSTAINED * spread
 
 
 def envelope(t: np.ndarray, signal: np.ndarray, bins: int = _BINS
@@ -90,8 +100,10 @@ def _trace(ax, t: np.ndarray, signal: np.ndarray, dense: bool, label: str, **sty
         return ax.plot(t, signal, label=label, **style)[0]
     middle, lower, upper = envelope(t, signal)
     colour = style.get("color")
-    return ax.fill_between(middle, lower, upper, alpha=0.55, lw=0.0, color=colour,
-                           label=label + " (envelope)")
+    label = label + ", envelope" if label else ""
+    ax.plot(middle, upper, color=colour, lw=0.9)
+    ax.plot(middle, lower, color=colour, lw=0.9)
+    return ax.fill_between(middle, lower, upper, alpha=0.3, lw=0.0, color=colour, label=label)
 
 
 def _open_loop_line(ax, t: np.ndarray, signal: np.ndarray | None, dense: bool, label: str | None
@@ -161,12 +173,12 @@ def _states_figure(result: dict[str, Any], run: dict[str, Any], names: list[str]
             dense_any |= dense
             colour = f"C{k}"
             _open_loop_line(ax, t, None if opened is None else opened[i], dense,
-                            "open loop (u = 0)" if k == 0 else None)
-            _trace(ax, t, x[i], dense, f"{names[i]} (realized)", color=colour)
+                            "open loop (u = 0)" if k == 0 and opened is not None else None)
+            _trace(ax, t, x[i], dense, f"{names[i]} realized", color=colour)
             if not dense:
                 ax.plot(t, design[i], **_DESIGN_STYLE)
         if not dense_any:
-            ax.plot([], [], label="design loop (full-state K)", **_DESIGN_STYLE)
+            ax.plot([], [], label="design loop\n(full-state K)", **_DESIGN_STYLE)
         _switch_line(ax, run)
         ax.set_ylabel(_group_label(result, rows, title), fontsize=8)
         ax.grid(True, color="#eeeeee", lw=0.5)
@@ -197,9 +209,11 @@ def _input_figure(result: dict[str, Any], run: dict[str, Any], names: list[str])
     fig, axes = figures.stacked_figure(1, 2.0)
     ax = axes[0]
     unit = _units.shared_unit(result, "inputs", u.shape[0])
+    dense_any = False
     for i in range(u.shape[0]):
         dense = is_dense(u[i])
-        _trace(ax, t, u[i], dense, f"{names[i]} (applied)", color=f"C{i}")
+        dense_any |= dense
+        _trace(ax, t, u[i], dense, f"{names[i]} applied", color=f"C{i}")
         if not dense:
             ax.plot(t, design[i], **_DESIGN_STYLE)
         if run.get("u_command") is not None:
@@ -216,8 +230,10 @@ def _input_figure(result: dict[str, Any], run: dict[str, Any], names: list[str])
     suffix = f" {unit}" if unit else ""
     peaks = ", ".join(f"{v:.4g}{suffix}" for v in run["metrics"]["peak_u"])
     limits = (f" against ±u_max = {', '.join(f'{v:g}' for v in u_max)}{suffix} (red)" if u_max else "")
+    drawn = ("(its envelope, the minimum and maximum over time windows; the design loop is not drawn "
+             "over it)" if dense_any else "(solid) and of the design loop (dashed)")
     caption = (f"{_plant_point.display_name(result, run)}: control input of the realized controller "
-               f"(solid) and of the design loop (dashed); peak |u| = {peaks}{limits}.")
+               f"{drawn}; peak |u| = {peaks}{limits}.")
     return caption + _switch_caption(run), fig
 
 
@@ -241,8 +257,10 @@ def _absolute_figure(result: dict[str, Any], run: dict[str, Any], names: list[st
                             f"{names[i]} open loop (u = 0)" if i == 0 else None)
         _trace(ax, t, row, dense, names[i], color=f"C{i}")
     for j, row in enumerate(omega):
-        ax.plot(t, row, color="black", linewidth=0.6, alpha=0.6, label=road if j == 0 else None)
+        _trace(ax, t, row, is_dense(row), road if j == 0 else "", color="black", linewidth=0.6,
+               alpha=0.6)
     _switch_line(ax, run)
+    ax.set_title(_plant_point.display_name(result, run), fontsize=9)
     ylabel = _group_label(result, range(positions.shape[0]), "absolute position")
     ax.set(xlabel="time t (s)", ylabel=ylabel)
     ax.grid(True, color="#eeeeee", lw=0.5)
