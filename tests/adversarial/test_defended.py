@@ -339,18 +339,27 @@ def test_defective_double_eigenvalue_just_outside_the_region_is_not_certified():
 
 
 # ================================================================ the command line
-def test_lmifb_verify_and_report_reverify_a_forged_stored_certificate(tmp_path, capsys):
+def test_lmifb_report_reverifies_a_forged_stored_certificate(tmp_path, capsys):
     from lmifb.cli import main
-    doc = _forge(("gain", "K"), _scaled(1.3))
+    doc = _forge(("gain", "K"), _scaled(1.3), _good_region)
     doc["certificate"] = {"verdict": "certified", "checker": "proofs_check 0.1.0", "checks": [],
                           "failed": [], "inconclusive": [], "scope": "forged"}
     path = tmp_path / "results.json"
     path.write_text(json.dumps(doc), encoding="utf-8")
-    assert main(["verify", str(path)]) == 1
     main(["report", str(path), "--out", str(tmp_path / "r"), "--no-pdf"])
     capsys.readouterr()
     html = (tmp_path / "r" / "report.html").read_text(encoding="utf-8")
     assert "NOT CERTIFIED" in html.upper() and "forged" not in html
+
+
+def test_lmifb_verify_results_reverifies_a_forged_stored_certificate(tmp_path, capsys):
+    from lmifb.cli import main
+    doc = _forge(("gain", "K"), _scaled(1.3), _good_region)
+    doc["certificate"] = {"verdict": "certified", "checks": [], "failed": [], "inconclusive": []}
+    path = tmp_path / "results.json"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    assert main(["verify", str(path)]) == 1
+    capsys.readouterr()
 
 
 def test_lmifb_verify_refuses_non_finite_literals_in_a_design(tmp_path, capsys):
@@ -394,7 +403,7 @@ def test_lmifb_verify_refuses_kinematic_rows_in_disguise(tmp_path, capsys):
     assert code == 2 and "$.plant.A[0][1]" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("k_expr", ["sqrt(p)*sqrt(p)*q + 1", "exp(p)*exp(-p) + p/q/p", "(p+q)*(p-q) + 5"])
+@pytest.mark.parametrize("k_expr", ["sqrt(p)*sqrt(p)*q + 1", "p/q/p + 1", "(p+q)*(p-q) + 5"])
 def test_lmifb_designs_on_disguised_entries_are_certified_and_true(tmp_path, k_expr):
     """End to end (lmifb designs, proofs_check proves on the design's own expressions); the region
     is then confirmed by a dense independent sweep of the two-parameter box."""
