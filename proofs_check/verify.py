@@ -60,7 +60,7 @@ def _hinf(data: ResultData) -> list[Check]:
 
 
 def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str, Callable]]:
-    from . import equivalence, limits, lmi, poles
+    from . import equivalence, hinf_grid, limits, lmi, poles
     families: list[tuple[str, Callable]] = [
         ("controllability", lambda: _controllability(data)),
         ("lmi", lambda: lmi.check_lmis(data)),
@@ -73,7 +73,7 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
         ("poles-grid", lambda: poles.check_poles_grid(data, grid_points)),
         ("poles-box", lambda: poles.check_poles_box(data)),
         ("hinf", lambda: _hinf(data)),
-        ("hinf-grid", lambda: poles.check_hinf_grid(data)),
+        ("hinf-grid", lambda: hinf_grid.check_hinf_grid(data)),
         ("equivalence", lambda: equivalence.check_equivalence(data)),
         ("limits", lambda: limits.check_limits(data)),
     ]

@@ -11,8 +11,8 @@ from _fixtures import make_result, modified, quarter_car, quarter_car_parametric
 from proofs_check import verify
 from proofs_check._check import Status
 from proofs_check._data import Region, parse_result
+from proofs_check.hinf_grid import check_hinf_grid
 from proofs_check.poles import (
-    check_hinf_grid,
     check_poles,
     check_poles_box,
     check_poles_grid,
@@ -91,3 +91,17 @@ def test_hinf_grid(design):
     assert all(c.passed for c in check_hinf_grid(data))
     low = modified(design, ["lmi", "gamma"], 0.5 * design["lmi"]["gamma"] / 1.5)
     assert any(c.status is Status.FAIL for c in check_hinf_grid(parse_result(low)))
+
+
+def test_hinf_grid_is_inconclusive_when_a_sampled_loop_cannot_be_decided():
+    """A loop with an eigenvalue on the imaginary axis (to rounding): neither pass nor fail."""
+    from proofs_check.hinf_grid import _hinf_over
+
+    good = (np.array([[-1.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]]))
+    marginal = (np.array([[0.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]]))
+    check = _hinf_over([good, marginal], 2.0, "hinf-grid.test", lambda k: {"k": k})
+    assert check.status is Status.INCONCLUSIVE
+    unstable = (np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]]))
+    assert _hinf_over([good, unstable], 2.0, "x", lambda k: {}).status is Status.FAIL
+    assert _hinf_over([good], 2.0, "x", lambda k: {}).passed          # ||1/(s+1)|| = 1 < 2
+    assert _hinf_over([good], 0.9, "x", lambda k: {}).status is Status.FAIL
