@@ -38,8 +38,17 @@ import numpy as np
 from ._check import Check, Status
 from ._data import ResultData, Vertex
 from .augment import augment, augment_radius
-from .exact import Dyadic, dyadic_block, prove_negative_definite
-from .lmi import Tracked, add, block, matmul, negative_definite_check, scale, symmetric_part
+from .exact import Dyadic, congruence, dyadic_block, prove_negative_definite
+from .lmi import (
+    Tracked,
+    _power_of_two_scaling,
+    add,
+    block,
+    matmul,
+    negative_definite_check,
+    scale,
+    symmetric_part,
+)
 
 REGIONS = ("alpha", "radius", "theta")
 KINDS = ("quadratic", "parameter-dependent")
@@ -243,16 +252,29 @@ def _float_checks(data: ResultData, cert: dict[str, Any], stored, prefix: str) -
 
 
 def _exact_check(data: ResultData, cert: dict[str, Any], stored, prefix: str) -> Check:
-    """All blocks exactly, each shifted by ``2 ||E||_F`` of its radii-started float error bound."""
-    proofs = [-_sym(_ExactOps, P) for P in cert["P"]]
+    """All blocks exactly. With vertex radii, as in :mod:`proofs_check.exact`: ``D L D + tau I < 0``
+    proves the block for every plant within the radii (``D`` the power-of-two Jacobi scaling, ``tau =
+    2 ||D E D||_F`` of the radii-started float bound ``E``), and FAIL needs ``D L D - tau I`` not < 0."""
+    prove = [-_sym(_ExactOps, P) for P in cert["P"]]
+    refute = list(prove)
     for _, v, r, P in _vertex_tasks(data, cert, stored):
         exact = blocks(_ExactOps, data, cert, v, None, P)
-        if r is not None:
-            errs = [b.error for b in blocks(_FloatOps, data, cert, v, r, P)]
-            exact = [e + _ExactOps.const(np.eye(e.N.shape[0]) * _shift(err))
-                     for e, err in zip(exact, errs, strict=True)]
-        proofs.extend(exact)
-    status, evidence = prove_negative_definite(proofs)
+        if r is None:
+            prove += exact
+            refute += exact
+            continue
+        for e, tracked in zip(exact, blocks(_FloatOps, data, cert, v, r, P), strict=True):
+            d = _power_of_two_scaling(tracked.value)
+            tau = _shift(tracked.error * d[:, None] * d[None, :])
+            scaled, eye = congruence(e, d), _ExactOps.const(np.eye(e.N.shape[0]) * tau)
+            prove.append(scaled + eye)
+            refute.append(scaled - eye)
+    status, evidence = prove_negative_definite(prove)
+    if status is Status.FAIL:
+        status2, evidence2 = prove_negative_definite(refute)
+        status, evidence = ((Status.INCONCLUSIVE, {**evidence, "reason": "not decided within the vertex "
+                                                   "radii (D L D + tau I not < 0, D L D - tau I < 0)"})
+                            if status2 is Status.PASS else (status2, evidence2))
     margin = {Status.PASS: evidence.get("min_ldl_pivot", math.inf), Status.FAIL: -math.inf,
               Status.INCONCLUSIVE: math.nan}[status]
     return Check(id=f"{prefix}.exact", family="pdlf-exact",
