@@ -7,6 +7,7 @@ imports ``lmifb`` or ``proofs_check``. Equation numbers in this package refer to
 
 from typing import Any
 
+from reports._closed_loop import structural_floor
 from reports._html import render_html
 from reports._pdf import render_pdf
 from reports.sweep import render_sweep_html
@@ -25,4 +26,4 @@ def render_reports(result: dict[str, Any], html: bool = True, pdf: bool = True) 
     return out
 
 
-__all__ = ["render_html", "render_pdf", "render_reports", "render_sweep_html"]
+__all__ = ["render_html", "render_pdf", "render_reports", "render_sweep_html", "structural_floor"]

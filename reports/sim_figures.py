@@ -152,11 +152,11 @@ def open_loop(result: dict[str, Any], run: dict[str, Any]) -> np.ndarray | None:
 
 
 def _group_label(result: dict[str, Any], rows: range, title: str) -> str:
-    """``positions d (m)`` when every state of ``rows`` shares one unit."""
+    """``positions d (m)``: the title with the distinct stated units of the states of ``rows``."""
     count = int((result.get("plant") or {}).get("n") or 2 * len(rows))
     every = _units.units(result, "states", count)
-    found = {every[i] for i in rows if i < count}
-    return _units.with_unit(title, next(iter(found)) if len(found) == 1 else None)
+    found = list(dict.fromkeys(every[i] for i in rows if i < count and every[i]))
+    return _units.with_unit(title, ", ".join(found) if found else None)
 
 
 def _states_figure(result: dict[str, Any], run: dict[str, Any], names: list[str],
@@ -174,11 +174,11 @@ def _states_figure(result: dict[str, Any], run: dict[str, Any], names: list[str]
             colour = f"C{k}"
             _open_loop_line(ax, t, None if opened is None else opened[i], dense,
                             "open loop (u = 0)" if k == 0 and opened is not None else None)
-            _trace(ax, t, x[i], dense, f"{names[i]} realized", color=colour)
+            _trace(ax, t, x[i], dense, f"{names[i]} (realized)", color=colour)
             if not dense:
                 ax.plot(t, design[i], **_DESIGN_STYLE)
         if not dense_any:
-            ax.plot([], [], label="design loop\n(full-state K)", **_DESIGN_STYLE)
+            ax.plot([], [], label="design loop (full-state K)", **_DESIGN_STYLE)
         _switch_line(ax, run)
         ax.set_ylabel(_group_label(result, rows, title), fontsize=8)
         ax.grid(True, color="#eeeeee", lw=0.5)
@@ -213,7 +213,7 @@ def _input_figure(result: dict[str, Any], run: dict[str, Any], names: list[str])
     for i in range(u.shape[0]):
         dense = is_dense(u[i])
         dense_any |= dense
-        _trace(ax, t, u[i], dense, f"{names[i]} applied", color=f"C{i}")
+        _trace(ax, t, u[i], dense, f"{names[i]} (applied)", color=f"C{i}")
         if not dense:
             ax.plot(t, design[i], **_DESIGN_STYLE)
         if run.get("u_command") is not None:
@@ -295,8 +295,8 @@ def simulation_figures(result: dict[str, Any]) -> list[tuple[str, Figure]]:
         n, m = len(run["x"]), len(run["u"])
         states = _names(result, "states", n, "x")
         opened = open_loop(result, run) if "plant" in result and "n" in result["plant"] else None
-        found.append(_states_figure(result, run, _units.labels(result, "states", n, "x"), opened))
-        found.append(_input_figure(result, run, _units.labels(result, "inputs", m, "u")))
+        found.append(_states_figure(result, run, states, opened))
+        found.append(_input_figure(result, run, _names(result, "inputs", m, "u")))
         if run.get("absolute_positions") is not None and run.get("omega") is not None:
             q = n // 2
             absolute = (_absolute_names(states[q:], states[:q])

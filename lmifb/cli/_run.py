@@ -159,6 +159,9 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
         proved = cert["verdict"] == "certified"
         lines.append(f"  {'guaranteed' if proved else 'claimed (NOT proved)'} H-inf cost gamma = "
                      f"{gamma:.6g} (Theorem 1)")
+    import reports  # lazily, like the renderers below
+    if (floor := reports.structural_floor(doc)) is not None:
+        lines.append(f"  structural floor gamma >= {floor:.6g} (velocity feedback: open-loop DC gain)")
     lines += _limit_lines(doc, cert)
     for fam, (m, cid) in sorted(_worst_by_family(cert).items()):
         lines.append(f"  {fam:<16} worst margin {m:.3g}  ({cid})" if m is not None else f"  {fam:<16} {cid}")

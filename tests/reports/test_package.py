@@ -12,7 +12,8 @@ import reports
 
 def test_all_is_sorted_and_public():
     assert reports.__all__ == sorted(reports.__all__)
-    assert set(reports.__all__) == {"render_html", "render_pdf", "render_reports"}
+    assert set(reports.__all__) == {"render_html", "render_pdf", "render_reports", "render_sweep_html",
+                                    "structural_floor"}
     assert all(callable(getattr(reports, name)) for name in reports.__all__)
 
 
