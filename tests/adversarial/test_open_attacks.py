@@ -110,3 +110,26 @@ def test_measurement_names_without_plant_names_are_not_certified():
     doc["plant"]["names"] = {}
     doc["controller"]["measurements"] = list(_SWAPPED)
     assert verify(doc, exact=False).verdict is not Verdict.CERTIFIED
+
+
+# ================================================================ 18. the report labels vertices with forged corners
+def test_premise_vertex_one_is_the_plant_at_p_zero():
+    # k = 2 + p on p in [0, 1]: the stored vertex 1 has k = 2, i.e. p = 0 (not 99)
+    doc = make_result([_one(2.0), _one(3.0)], "position", K=np.array([[5.0, 3.0, 4.0]]))
+    assert -doc["plant"]["vertices"][0]["A"][1][0] - 2.0 == 0.0
+
+
+def _one(k: float) -> dict:
+    from _adv_common import one_mass
+    return one_mass(k, 0.6)
+
+
+@pytest.mark.xfail(strict=True, reason="reports labels each vertex with the stored (forgeable) "
+                                       "plant.parametric.vertex_parameters: 'Vertex 1 - p = 99' for p in [0, 1]")
+def test_report_does_not_print_forged_vertex_corners():
+    from reports import render_html
+    par = parametric({"p": {"min": 0.0, "max": 1.0}}, k="2 + p", c="0.6")
+    par["vertex_parameters"] = [{"p": 99.0}, {"p": -42.0}]
+    doc = make_result([_one(2.0), _one(3.0)], "position", K=np.array([[5.0, 3.0, 4.0]]), parametric=par)
+    html = render_html(doc, {})
+    assert "p = 99" not in html and "p = -42" not in html
