@@ -48,7 +48,7 @@ class InputLimitSet:
     """The input limits of a design with their set, in given coordinates ``x = T x_hat`` scaled by ``kappa``.
 
     ``rows`` is ``E_b T^-T / sqrt(kappa)`` (one row per nonzero bound ``b_j``: ``b_j e_j`` of the plant
-    state, mapped), ``input_rows[i]`` is ``T[n+i, :]`` (position feedback), ``weight = kappa``.
+    state, mapped), ``input_rows[i]`` is ``T[n+i, :]`` (position feedback: ``u_i = x[n+i]``).
     """
 
     u_max: tuple[float, ...]
@@ -85,7 +85,7 @@ def _level(limits: InputLimitSet, mu: Any) -> Any:
     return level if limits.energy == 0 or mu is None else level - limits.energy * limits.mu_factor * mu
 
 
-def corner_blocks(limits: InputLimitSet, c: np.ndarray, X: Any, level: Any) -> list[list[Any]]:
+def corner_blocks(c: np.ndarray, X: Any, level: Any) -> list[list[Any]]:
     """``[[1 - mu W, c^T], [c, X]] >= 0``: the corner ``c`` lies in ``{V <= 1 - mu W}``."""
     import cvxpy as cp
 
@@ -116,7 +116,7 @@ def constraints(limits: InputLimitSet, X: Any, M: Any, mu: Any) -> list[Any]:
     if k and 2 ** (k - 1) <= MAX_CORNERS:
         for signs in itertools.product((1.0, -1.0), repeat=k - 1):
             c = limits.rows.T @ np.array((1.0,) + signs)
-            out.append(cp.bmat(corner_blocks(limits, c, X, level)) >> 0)
+            out.append(cp.bmat(corner_blocks(c, X, level)) >> 0)
     elif k:
         tau = cp.Variable(k, nonneg=True, name="tau_box")
         out += [cp.sum(tau) <= level, cp.bmat(box_blocks(limits, X, tau)) >> 0]
