@@ -133,3 +133,44 @@ def test_report_does_not_print_forged_vertex_corners():
     doc = make_result([_one(2.0), _one(3.0)], "position", K=np.array([[5.0, 3.0, 4.0]]), parametric=par)
     html = render_html(doc, {})
     assert "p = 99" not in html and "p = -42" not in html
+
+
+# ================================================================ 19. the design's input limits are not bound
+_L1, _L2 = _one(2.0), _one(3.0)
+_LIMITS_DESIGN = {"schema": "lmifb/design/v1", "name": "adv-limits",
+                  "plant": {"vertices": [{k: v[k].tolist() for k in "ABH"} for v in (_L1, _L2)], "positions": 1},
+                  "output": {"C": [[1, 0]], "D": [[0.1]], "G": [[0]]},
+                  "feedback": "position", "region": {"alpha": 0.5, "radius": None, "theta_deg": None},
+                  "objective": "feasible", "limits": {"u_max": [0.5], "initial_state": [1.0, 1.0]}}
+
+
+@functools.lru_cache(maxsize=1)
+def _limits_doc() -> dict:
+    doc = make_result([_L1, _L2], "position", alpha=0.5)
+    doc["design"]["limits"] = copy.deepcopy(_LIMITS_DESIGN["limits"])
+    doc["design"]["source_sha256"] = canonical_sha256(_LIMITS_DESIGN)
+    return doc
+
+
+def test_premise_the_designs_input_limit_is_violated():
+    import scipy.linalg
+    doc = _limits_doc()
+    assert verify(doc, exact=False, design=_LIMITS_DESIGN).verdict is not Verdict.CERTIFIED   # honest file
+    K = np.array(doc["gain"]["K"])
+    Aa = np.block([[_L1["A"], _L1["B"]], [np.zeros((1, 3))]])
+    Phi = scipy.linalg.expm((Aa - np.array([[0.0], [0.0], [1.0]]) @ K) * 0.01)
+    peak = 0.0
+    for x in (np.array([1.0, 1.0, 0.0]), np.array([1.0, -1.0, 0.0])):   # corners of the design's box
+        for _ in range(2000):
+            x = Phi @ x
+            peak = max(peak, abs(x[2]))
+    assert peak > 1.0                                                      # u_max = 0.5
+
+
+@pytest.mark.xfail(strict=True, reason="scope.binding does not compare design.limits: a results file "
+                                       "with u_max = 1e6 (or no limits) is certified against a design "
+                                       "asking u_max = 0.5, which its loop violates")
+def test_design_binding_covers_the_input_limits():
+    doc = copy.deepcopy(_limits_doc())
+    doc["design"]["limits"]["u_max"] = [1e6]
+    assert verify(doc, exact=False, design=_LIMITS_DESIGN).verdict is not Verdict.CERTIFIED
