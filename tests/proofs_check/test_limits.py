@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -183,3 +184,37 @@ def test_malformed_limits_are_a_format_error(designs):
     doc = _with_limits(designs["position"], u_max=[10.0], disturbance_energy=-1)
     with pytest.raises(ResultFormatError, match="disturbance_energy: must be a finite number >= 0"):
         check_limits(parse_result(doc))
+
+
+def _exact_quadratic(X: np.ndarray, c: np.ndarray) -> Fraction:
+    """c' X^-1 c in exact rational arithmetic (Gauss-Jordan on the stored floats)."""
+    n = len(c)
+    A = [[Fraction(float(X[i][j])) for j in range(n)] + [Fraction(float(c[i]))] for i in range(n)]
+    for k in range(n):
+        piv = next(r for r in range(k, n) if A[r][k] != 0)
+        A[k], A[piv] = A[piv], A[k]
+        for r in range(n):
+            if r != k and A[r][k] != 0:
+                f = A[r][k] / A[k][k]
+                A[r] = [a - f * b for a, b in zip(A[r], A[k], strict=True)]
+    y = [A[i][n] / A[i][i] for i in range(n)]
+    return sum((Fraction(float(c[i])) * y[i] for i in range(n)), Fraction(0))
+
+
+@pytest.mark.parametrize("spread", [1.0, 1e4, 1e7])
+def test_rho0_is_rigorous_for_an_ill_conditioned_x(designs, spread):
+    """X in mixed units (metres next to newtons: cond(X) up to 1e28 here): the checker's rho_0 is an upper
+    bound of the exact maximum and within 1e-9 of it."""
+    doc = copy.deepcopy(designs["position"])
+    X = np.array(doc["lmi"]["X"])
+    scale = np.geomspace(1 / spread, spread, X.shape[0])
+    doc["lmi"]["X"] = (X * np.outer(scale, scale)).tolist()
+    box = [0.3, 0.2, 0.1, 0.05]
+    doc["design"]["limits"] = {"u_max": [1e30], "initial_state": box}
+    check = check_limits(parse_result(doc))[0]
+    Xs = np.array(doc["lmi"]["X"])
+    Xs = (Xs + Xs.T) / 2
+    exact = max(_exact_quadratic(Xs, np.concatenate([np.array(s) * box, [0.0]]))
+                for s in itertools.product((1.0, -1.0), repeat=4))
+    assert check.evidence["rho0"] >= exact
+    assert check.evidence["rho0"] == pytest.approx(float(exact), rel=1e-9)
