@@ -33,15 +33,23 @@ def verify(doc, **kw):
     return _verify_full(doc, **kw)
 
 
-# ================================================================ 12. the report prints a forged flag
-@pytest.mark.xfail(strict=True, reason="reports prints the stored plant.parametric.affine flag "
-                                       "('matrices affine in it: yes' for 2 + 0.3 sin(3p))")
-def test_report_does_not_print_a_forged_affinity_flag():
+# ================================================================ 12. the report prints forged flags
+@functools.lru_cache(maxsize=1)
+def _forged_report() -> str:
+    """report.html of a document whose plant.parametric carries a forged 'affine' flag and forged
+    vertex corners (k = 2 + 0.3 sin(3p) on p in [0, 1]; vertex 1 is the plant at p = 0)."""
     from reports import render_html
     par = parametric({"p": {"min": 0.0, "max": 1.0}}, k="2 + 0.3*sin(3*p)", c="0.6")
     par["affine"] = {"p": True}
+    par["vertex_parameters"] = [{"p": 99.0}, {"p": -42.0}]
     doc = make_result(checker_vertices(par), "position", K=np.array([[5.0, 3.0, 4.0]]), parametric=par)
-    html = render_html(doc, {})
+    return render_html(doc, {})
+
+
+@pytest.mark.xfail(strict=True, reason="reports prints the stored plant.parametric.affine flag "
+                                       "('matrices affine in it: yes' for 2 + 0.3 sin(3p))")
+def test_report_does_not_print_a_forged_affinity_flag():
+    html = _forged_report()
     row = html[html.index("matrices affine in it"):]
     row = row[:row.index("</tbody>")]
     assert ">yes<" not in row
@@ -113,25 +121,20 @@ def test_measurement_names_without_plant_names_are_not_certified():
 
 
 # ================================================================ 18. the report labels vertices with forged corners
-def test_premise_vertex_one_is_the_plant_at_p_zero():
-    # k = 2 + p on p in [0, 1]: the stored vertex 1 has k = 2, i.e. p = 0 (not 99)
-    doc = make_result([_one(2.0), _one(3.0)], "position", K=np.array([[5.0, 3.0, 4.0]]))
-    assert -doc["plant"]["vertices"][0]["A"][1][0] - 2.0 == 0.0
-
-
 def _one(k: float) -> dict:
     from _adv_common import one_mass
     return one_mass(k, 0.6)
 
 
+def test_premise_vertex_one_is_the_plant_at_p_zero():
+    vertices = checker_vertices(parametric({"p": {"min": 0.0, "max": 1.0}}, k="2 + 0.3*sin(3*p)", c="0.6"))
+    assert abs(-vertices[0]["A"][1, 0] - 2.0) < 1e-9 and all(-v["A"][1, 0] <= 2.3 + 1e-9 for v in vertices)
+
+
 @pytest.mark.xfail(strict=True, reason="reports labels each vertex with the stored (forgeable) "
                                        "plant.parametric.vertex_parameters: 'Vertex 1 - p = 99' for p in [0, 1]")
 def test_report_does_not_print_forged_vertex_corners():
-    from reports import render_html
-    par = parametric({"p": {"min": 0.0, "max": 1.0}}, k="2 + p", c="0.6")
-    par["vertex_parameters"] = [{"p": 99.0}, {"p": -42.0}]
-    doc = make_result([_one(2.0), _one(3.0)], "position", K=np.array([[5.0, 3.0, 4.0]]), parametric=par)
-    html = render_html(doc, {})
+    html = _forged_report()
     assert "p = 99" not in html and "p = -42" not in html
 
 
