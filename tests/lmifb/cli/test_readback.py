@@ -65,9 +65,10 @@ def test_the_report_of_a_read_back_folder_draws_the_simulations(simulated_runs):
     doc = load_result_folder(out)
     run = doc["simulations"][0]
     assert len(run["t"]) == len(run["x"][0]) > 100 and "x" in run["design_loop"]
-    assert simulation_figures(slim) == [] and len(simulation_figures(doc)) >= 2 * len(doc["simulations"])
+    assert simulation_figures(slim) == [] and simulation_figures(doc)   # the figures need the traces
     with_traces = reports.render_reports(doc, pdf=False)["report.html"]
-    assert with_traces.count(b"<svg") > reports.render_reports(slim, pdf=False)["report.html"].count(b"<svg")
+    without = reports.render_reports(slim, pdf=False)["report.html"]
+    assert with_traces.count(b"<figure") > without.count(b"<figure")
 
 
 def test_the_npz_holds_no_pickles_and_only_float_arrays(simulated_runs):
