@@ -800,3 +800,44 @@ def test_swapped_measurement_names_are_not_certified():
     assert verify(doc, exact=False).verdict is Verdict.CERTIFIED          # the honest file
     doc["controller"]["measurements"] = ["zus-zr", "zs-zus", "int(dzr)"]
     assert verify(doc, exact=False).verdict is not Verdict.CERTIFIED
+
+
+# ================================================================ input limits (invariant ellipsoid)
+def _simulated_peak(doc: dict, box: list[float]) -> float:
+    """Peak |u| of the design loop from the corners of the initial box (u(0) = 0 / z(0) = 0), every
+    vertex, exact zero-order-hold steps of 5 ms over 15 s (numpy / scipy only)."""
+    import scipy.linalg
+    K, kind = np.array(doc["gain"]["K"]), doc["design"]["feedback"]
+    peak = 0.0
+    for v in doc["plant"]["vertices"]:
+        A, B = np.array(v["A"]), np.array(v["B"])
+        if kind == "state":
+            Acl, F = A - B @ K, -K
+        elif kind == "position":
+            Acl = np.block([[A, B], [np.zeros((1, 3))]]) - np.array([[0.0], [0.0], [1.0]]) @ K
+            F = np.array([[0.0, 0.0, 1.0]])
+        else:
+            Aa = np.block([[A, np.zeros((2, 1))], [np.zeros((1, 3))]])
+            Acl, F = Aa - np.vstack([B, [[-1.0]]]) @ K, -K
+        Phi = scipy.linalg.expm(Acl * 0.005)
+        for signs in ((1, 1), (1, -1)):
+            x = np.zeros(Acl.shape[0])
+            x[:2] = np.array(signs) * box
+            for _ in range(3000):
+                peak = max(peak, abs(float((F @ x)[0])))
+                x = Phi @ x
+    return peak
+
+
+@pytest.mark.parametrize("kind", ["position", "velocity", "state"])
+def test_input_limit_below_the_simulated_peak_is_never_proved(kind):
+    """The limits proof must refuse a u_max that a simulation from a corner of the stated initial box
+    exceeds, and its proved bound must be at least that simulated peak."""
+    box = [1.0, 0.5]
+    doc = make_result([one_mass(1.0, 0.4), one_mass(3.0, 0.4)], kind, alpha=0.3)
+    peak = _simulated_peak(doc, box)
+    doc["design"]["limits"] = {"u_max": [0.99 * peak], "initial_state": box}
+    cert = verify(doc, exact=False)
+    proof = next(c for c in cert.checks if c.id == "limits.u1.proof")
+    assert proof.status is not Status.PASS and cert.verdict is not Verdict.CERTIFIED
+    assert proof.evidence["bound"] >= peak
