@@ -228,7 +228,9 @@ class LmiProblem:
         return np.eye(self.X.shape[0])
 
     def _base(self, cp: Any) -> list[Any]:
-        homogeneous = self.objective is not Objective.HINF and self.input_limits is None
+        # the input limits are homogeneous in (X, M) too unless a disturbance energy fixes the level
+        homogeneous = self.objective is not Objective.HINF and (self.input_limits is None
+                                                                 or self.input_limits.energy == 0)
         W = self._weight()
         limits = [] if self.input_limits is None else input_limit_constraints(self.input_limits, self.X,
                                                                                 self.M, self.mu)

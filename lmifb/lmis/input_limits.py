@@ -79,54 +79,67 @@ def input_limit_set(spec: DesignSpec) -> InputLimitSet | None:
                          np.eye(n_aug)[n:, :])
 
 
-def _level(limits: InputLimitSet, mu: Any) -> Any:
-    """``1 - mu W`` (with the back-off), the largest V allowed at t = 0."""
-    level = 1.0 - BACKOFF
-    return level if limits.energy == 0 or mu is None else level - limits.energy * limits.mu_factor * mu
+def _levels(limits: InputLimitSet, mu: Any, cp: Any) -> tuple[Any, Any, Any]:
+    """``(s, level, input_level)``: the corners ``s c`` must satisfy ``V(s c) <= s level`` and the inputs
+    ``F_i X F_i^T <= input_level u_max^2``. Without a disturbance the level is free: ``s = level =
+    input_level = sigma = 1 / rho_0`` (``[[sigma, sigma c^T], [sigma c, X]] >= 0`` is ``c^T X^-1 c <=
+    1 / sigma``, linear in ``(sigma, X)``), so the limits do not fix the scale of ``X``. With ``W > 0``,
+    ``rho = rho_0 + mu W = 1``: ``s = 1``, ``level = 1 - mu W``, ``input_level = 1``."""
+    if limits.energy == 0 or mu is None:
+        sigma = cp.Variable(nonneg=True, name="sigma_limits")
+        return sigma, sigma, sigma
+    return 1.0, 1.0 - BACKOFF - limits.energy * limits.mu_factor * mu, 1.0
 
 
-def corner_blocks(c: np.ndarray, X: Any, level: Any) -> list[list[Any]]:
-    """``[[1 - mu W, c^T], [c, X]] >= 0``: the corner ``c`` lies in ``{V <= 1 - mu W}``."""
+def _scalar(value: Any, cp: Any) -> Any:
+    return np.array([[value]]) if isinstance(value, float) else cp.reshape(value, (1, 1), order="C")
+
+
+def corner_blocks(c: np.ndarray, X: Any, s: Any, level: Any) -> list[list[Any]]:
+    """``[[level, s c^T], [s c, X]] >= 0``: ``V(c) <= level / s^2`` (``1 / sigma`` or ``1 - mu W``)."""
     import cvxpy as cp
 
-    top = np.array([[level]]) if isinstance(level, float) else cp.reshape(level, (1, 1), order="C")
-    return [[top, c[None, :]], [c[:, None], X]]
+    return [[_scalar(level, cp), s * c[None, :]], [s * c[:, None], X]]
 
 
-def box_blocks(limits: InputLimitSet, X: Any, tau: Any) -> list[list[Any]]:
-    """``[[diag(tau), E_b], [E_b^T, X]] >= 0``: ``V(x) <= sum tau`` on the whole box (S-procedure)."""
+def box_blocks(limits: InputLimitSet, X: Any, s: Any, tau: Any) -> list[list[Any]]:
+    """``[[diag(tau), s E_b], [s E_b^T, X]] >= 0``: ``s^2 V(x) <= sum tau`` on the whole box (S-procedure)."""
     import cvxpy as cp
 
-    return [[cp.diag(tau), limits.rows], [limits.rows.T, X]]
+    return [[cp.diag(tau), s * limits.rows], [s * limits.rows.T, X]]
 
 
-def input_blocks(limits: InputLimitSet, i: int, X: Any, M: Any) -> list[list[Any]]:
-    """``[[u_max_i^2 / kappa, M_i], [M_i^T, X]] >= 0`` (velocity, state feedback; ``u = -K x``)."""
+def input_blocks(limits: InputLimitSet, i: int, X: Any, M: Any, input_level: Any) -> list[list[Any]]:
+    """``[[input_level u_max_i^2 / kappa, M_i], [M_i^T, X]] >= 0`` (velocity, state feedback: ``u = -K x``)."""
+    import cvxpy as cp
+
     a = np.sqrt(limits.kappa) / (limits.u_max[i] * (1.0 - BACKOFF))
-    return [[np.ones((1, 1)), a * M[i:i + 1, :]], [a * M[i:i + 1, :].T, X]]
+    return [[_scalar(input_level, cp), a * M[i:i + 1, :]], [a * M[i:i + 1, :].T, X]]
 
 
 def constraints(limits: InputLimitSet, X: Any, M: Any, mu: Any) -> list[Any]:
     """Every input-limit constraint for the cvxpy variables ``X, M, mu`` of the given coordinates."""
     import cvxpy as cp
 
-    level = _level(limits, mu)
-    out = []
     k = limits.rows.shape[0]
+    if k == 0 and (limits.energy == 0 or mu is None):
+        return []                                   # x(0) = 0 and w = 0: u = 0, nothing to constrain
+    s, level, input_level = _levels(limits, mu, cp)
+    out = []
     if k and 2 ** (k - 1) <= MAX_CORNERS:
         for signs in itertools.product((1.0, -1.0), repeat=k - 1):
             c = limits.rows.T @ np.array((1.0,) + signs)
-            out.append(cp.bmat(corner_blocks(c, X, level)) >> 0)
+            out.append(cp.bmat(corner_blocks(c, X, s, level)) >> 0)
     elif k:
         tau = cp.Variable(k, nonneg=True, name="tau_box")
-        out += [cp.sum(tau) <= level, cp.bmat(box_blocks(limits, X, tau)) >> 0]
-    elif not isinstance(level, float):
+        out += [cp.sum(tau) <= level, cp.bmat(box_blocks(limits, X, s, tau)) >> 0]
+    else:
         out.append(level >= 0)
     for i in range(len(limits.u_max)):
         if limits.feedback is Feedback.POSITION:               # u_i is a state: X_{n+i,n+i} <= u_max^2
             r = limits.input_rows[i]
-            bound = (limits.u_max[i] * (1.0 - BACKOFF)) ** 2 / limits.kappa
-            out.append(r @ X @ r <= bound)
+            a2 = limits.kappa / (limits.u_max[i] * (1.0 - BACKOFF)) ** 2
+            out.append(a2 * (r @ X @ r) <= input_level)
         else:
-            out.append(cp.bmat(input_blocks(limits, i, X, M)) >> 0)
+            out.append(cp.bmat(input_blocks(limits, i, X, M, input_level)) >> 0)
     return out
