@@ -3,8 +3,8 @@
 Equation numbers refer to the paper cited in README.md; the argument is in ``docs/proofs.md``, section
 "Input limits". With the common Lyapunov matrix ``X`` of Theorems 1-2 and ``V(x) = x^T X^-1 x`` on the
 augmented state of the design loop (Eq. (6)), LMI (12) gives ``V' <= mu |w|^2`` and the region LMIs
-``V' < 0``, so ``V(x(t)) <= V(x(0)) + mu W`` for every disturbance with ``||w||_2^2 <= W``. The level is
-normalized to ``rho = rho_0 + mu W = 1``; then, linear in ``(X, M, mu)``:
+``V' < 0``, so ``V(x(t)) <= V(x(0)) + mu W`` for every disturbance with ``||w||_2^2 <= W``. With
+``W > 0`` the level is normalized to ``rho = rho_0 + mu W = 1``; then, linear in ``(X, M, mu)``:
 
 .. math::
 
@@ -22,6 +22,12 @@ box has more than :data:`MAX_CORNERS` corners), and ``|u_i| <= u_max_i`` on ``{V
     \\text{position: } X_{n+i,\\,n+i} \\le u_{\\max,i}^2 \\ (u \\text{ is a state}), \\qquad
     \\text{velocity, state: } \\begin{bmatrix} u_{\\max,i}^2 & M_i \\\\ M_i^T & X \\end{bmatrix}
     \\succeq 0 \\ (u = -K x,\\ K X = M).
+
+Without a disturbance (``W = 0``) the level stays free: with ``sigma = 1 / rho_0`` a variable, the corners
+are ``[[sigma, sigma c^T], [sigma c, X]] >= 0`` (``c^T X^-1 c <= 1 / sigma``), the S-procedure
+``[[diag(tau), sigma E_b], [sigma E_b^T, X]] >= 0``, ``sum tau <= sigma``, and the inputs
+``F_i X F_i^T <= sigma u_max_i^2``: linear and homogeneous in ``(sigma, X, M)``, so the limits do not fix
+the scale of ``X`` and cost nothing when they are not active (:func:`_levels`).
 
 The initial augmented state is ``[x(0); 0]``: position feedback starts with ``u(0) = 0`` (controller
 state ``z(0) = K2 S^-1 (d(0) - E omega(0))``, Eq. (33)), velocity feedback with ``z(0) = 0``
