@@ -162,3 +162,13 @@ def test_report_and_cli_words_say_proved_or_not():
     forged["simulations"] = no_set["simulations"]
     forged["certificate"] = proofs_check.verify(forged, exact=False).to_json()
     assert "NOT proved" in header(forged)["limits"] and "PROVED for" not in header(forged)["limits"]
+
+
+def test_an_inactive_limit_costs_no_hinf_performance():
+    """Without a disturbance energy the level of the ellipsoid is free (sigma = 1 / rho_0), so a limit
+    that the optimal design meets anyway leaves gamma at its optimum (a fixed level would not)."""
+    free = lmifb.synthesize(lmifb.load_design(two_mass("position", {"u_max": [50.0]}, "hinf")))
+    limits = {"u_max": [50.0], "initial_state": [1e-4, 1e-4, 0.0, 0.0]}
+    limited = lmifb.synthesize(lmifb.load_design(two_mass("position", limits, "hinf")))
+    assert limited.gamma == pytest.approx(free.gamma, rel=0.02)
+    certified_limit(limited.to_json())
