@@ -120,10 +120,6 @@ def initial_map(data: ResultData) -> list[list[Fraction]]:
     return [[Fraction(int(i == j)) for j in range(n)] for i in range(n + extra)]
 
 
-def _frac(d: Dyadic) -> list[list[Fraction]]:
-    return [[Fraction(int(x), 1 << d.shift) for x in row] for row in d.N]
-
-
 def _up(x: Fraction) -> float:
     """Smallest float >= x (x >= 0)."""
     f = float(x)
