@@ -20,6 +20,7 @@ from _adv_common import (
 from _fixtures import make_result
 
 from proofs_check import verify as _verify_full
+from proofs_check._check import Verdict
 
 mpmath.mp.prec = 200
 
@@ -68,3 +69,40 @@ def test_premise_vertex_one_is_the_plant_at_p_zero():
 def test_report_does_not_print_forged_vertex_corners():
     html = _forged_report()
     assert "p = 99" not in html and "p = -42" not in html
+
+
+# ================================================================ 20. a minimal H-infinity design is refused
+# No region, objective hinf by default: lmifb's minimum-gamma gain is huge (Bc ~ 7.6e11), the LMIs are
+# proved, the realized loop is stable with abscissa -15.87 (mpmath, 60 digits), but the *sampled*
+# evidence check poles-box.realized is undecided (tolerance 3.5e4 against margin 15.9) and turns the
+# verdict into inconclusive (lmifb-verify exit 3).
+_PLAIN_DESIGN = {"schema": "lmifb/design/v1", "name": "adv-plain-hinf",
+                 "plant": {"parameters": {"p": {"min": 1.0, "max": 2.0}}, "positions": 1,
+                           "A": [[0, 1], ["-(p+1)", "-0.5"]], "B": [[0], ["1"]], "H": [[0], ["1"]]},
+                 "output": {"C": [[1, 0]]}, "feedback": "position"}
+
+
+@pytest.fixture(scope="module")
+def plain_hinf_result(tmp_path_factory) -> dict:
+    import json
+
+    import lmifb
+    path = tmp_path_factory.mktemp("plain") / "design.json"
+    path.write_text(json.dumps(_PLAIN_DESIGN), encoding="utf-8")
+    return json.loads(json.dumps(lmifb.design(lmifb.load_design(str(path))).to_json()))
+
+
+def test_premise_plain_hinf_realized_loop_is_stable(plain_hinf_result):
+    mpmath.mp.dps = 60
+    c = plain_hinf_result["controller"]
+    assert c["measurements"] == ["x1"] and len(c["Ac"]) == 1
+    Ac, Bc, Cc, Dc = (mpmath.mpf(c[k][0][0]) for k in ("Ac", "Bc", "Cc", "Dc"))
+    for p in (1.0, 1.25, 1.5, 1.75, 2.0):       # realized loop: d' = v, v' = -(p+1) d - 0.5 v + u
+        M = mpmath.matrix([[0, 1, 0], [-(p + 1) + Dc, -0.5, Cc], [Bc, 0, Ac]])
+        assert max(mpmath.re(e) for e in mpmath.eig(M)[0]) < -15
+
+
+@pytest.mark.xfail(strict=True, reason="poles-box.realized (sampled evidence) is undecided for a huge "
+                                       "min-gamma gain and makes a proved, stable design inconclusive (exit 3)")
+def test_plain_hinf_design_is_certified(plain_hinf_result):
+    assert verify(plain_hinf_result, exact=False, design=_PLAIN_DESIGN).verdict is Verdict.CERTIFIED
