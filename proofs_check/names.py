@@ -38,6 +38,13 @@ def check_measurements(data: ResultData) -> list[Check]:
     """Family ``equivalence``: ``controller.measurements`` (and kinds) are the prescribed signals."""
     expected = expected_measurements(data)
     if expected is None:
+        if data.controller.get("measurements"):
+            return [Check.from_margin("equivalence.measurements", "equivalence",
+                                      "the realized controller's measurements are the signals its "
+                                      "matrices assume", float("-inf"), 0.0,
+                                      {"reason": "controller.measurements names signals, but "
+                                                 "plant.names does not name the plant's states (and "
+                                                 "disturbances) to check them against"})]
         return []
     names, kinds = expected
     got_names = list(data.controller.get("measurements") or [])

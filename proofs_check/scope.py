@@ -368,6 +368,9 @@ def _binding(data: ResultData, design: Mapping[str, Any]) -> Check:
         want, got = region.get(key), getattr(data.region, key)
         if (want is None) != (got is None) or (want is not None and float(want) != got):
             problems.append(f"region.{key} {want!r} vs stored {got!r}")
+    problems += _binding_names(data, design) + _binding_limits(data, design)
+    if "objective" in design and design["objective"] != data.objective:
+        problems.append(f"objective {design['objective']!r} vs stored {data.objective!r}")
     gain = (design.get("gain") or {}).get("K")
     if gain is not None:
         try:
@@ -380,6 +383,42 @@ def _binding(data: ResultData, design: Mapping[str, Any]) -> Check:
         problems.append("the stored gain is an audit gain but the design gives none")
     return _check("scope.binding", "the results document was made from the given design", not problems,
                   {"design_sha256": mine, "stored_sha256": stored, "problems": problems})
+
+
+def _binding_names(data: ResultData, design: Mapping[str, Any]) -> list[str]:
+    """The stored signal names are the design's (lmifb's defaults x1.., u1.., w1.., y1.. when the
+    design names none): names are what an engineer wires, so they are part of the claim."""
+    plant, output = design.get("plant") or {}, design.get("output") or {}
+    given = dict(plant.get("names") or {})
+    if output.get("names") is not None:
+        given["outputs"] = output["names"]
+    stored = (data.raw.get("plant") or {}).get("names") or {}
+    problems = []
+    for key, prefix, count in (("states", "x", data.n), ("inputs", "u", data.m),
+                               ("disturbances", "w", data.p), ("outputs", "y", data.ny)):
+        want = [str(x) for x in given[key]] if given.get(key) is not None else \
+            [f"{prefix}{i + 1}" for i in range(count)]
+        if list(stored.get(key) or []) != want:
+            problems.append(f"plant.names.{key} {stored.get(key)!r} vs the design's {want!r}")
+    return problems
+
+
+def _normalized(value: Any) -> Any:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, Mapping):
+        return {str(k): _normalized(v) for k, v in value.items() if v is not None}
+    if isinstance(value, (list, tuple)):
+        return [_normalized(v) for v in value]
+    return value
+
+
+def _binding_limits(data: ResultData, design: Mapping[str, Any]) -> list[str]:
+    want = _normalized(design.get("limits") or {})
+    got = _normalized((data.raw.get("design") or {}).get("limits") or {})
+    return [] if want == got else [f"limits {got!r} vs the design's {want!r}"]
 
 
 def _same_polytope(data: ResultData, scope: Scope) -> Check:

@@ -283,6 +283,8 @@ def test_results_bound_to_the_design():
               "output": {"C": [[1, 0]], "D": [[0.1]], "G": [[0]]}, "feedback": "position",
               "region": {"alpha": 0.2, "radius": None, "theta_deg": None}}
     doc["design"]["source_sha256"] = canonical_sha256(design)
+    doc["plant"]["names"] = {"states": ["x1", "x2"], "inputs": ["u1"], "disturbances": ["w1"],
+                             "outputs": ["y1"]}        # lmifb's default names: the design names none
     assert verify(doc, exact=False, design=design).verdict is Verdict.CERTIFIED
     forged = copy.deepcopy(doc)
     forged["plant"]["parametric"] = None
