@@ -331,7 +331,8 @@ def run_report(args: Any) -> int:
         if getattr(args, "stored", False) and doc.get("certificate") is not None:
             doc["certificate"] = dict(doc["certificate"], reverified=False)
         else:                                   # a verdict is rendered only after re-deriving it
-            doc["certificate"] = certify(doc)
+            with Progress.for_args(args).stage("re-verifying with proofs_check"):
+                doc["certificate"] = certify(doc)
     except proofs_check.ResultFormatError as exc:
         _log(f"{args.results}: {exc}")
         return exit_code(Outcome.BAD_INPUT)
@@ -346,8 +347,9 @@ def run_report(args: Any) -> int:
     try:
         import reports
 
-        rendered = reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf)
-        write_reports(out, rendered)
+        with Progress.for_args(args).stage("rendering the report"):
+            rendered = reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf)
+            write_reports(out, rendered)
     except OSError as exc:
         _log(f"{out}: cannot write report: {exc.strerror or exc}")
         return exit_code(Outcome.WRITE_FAILED)
