@@ -78,17 +78,17 @@ def rendered_figures(result: dict[str, Any], svg: bool = False, png: bool = True
     drawn by Agg exactly once, whichever reports are asked for; ``svg`` and ``png`` are accepted for
     compatibility with callers that name the renderers and change nothing.
 
-    Returns ``([{"caption", "png", "aspect", "width_px"}], notes)``; the figures are closed.
+    Returns ``([{"caption", "png", "image", "aspect", "width_px"}], notes)`` (``image`` the RGB
+    pixels the PDF embeds, ``png`` the same pixels for the HTML); the figures are closed.
     """
     del svg, png
     found, notes = report_figures(result)
     out = []
     try:
         for caption, fig in found:
-            dpi = figures.raster_dpi(fig)
-            out.append({"caption": caption, "png": figures.figure_to_png(fig, dpi),
-                        "aspect": fig.get_figheight() / fig.get_figwidth(),
-                        "width_px": round(fig.get_figwidth() * dpi)})
+            image = figures.figure_to_image(fig)
+            out.append({"caption": caption, "png": figures.image_to_png(image), "image": image,
+                        "aspect": image.height / image.width, "width_px": image.width})
     finally:
         close_all(found)
     return out, notes

@@ -204,7 +204,7 @@ def _plant_section(pdf: Any, plant: dict[str, Any]) -> None:
         _paragraph(pdf, f"… and {plant['hidden_vertices']} more vertices (see the results document).")
 
 
-def _figures_section(pdf: Any, pngs: list[tuple[str, bytes, float]], notes: list[str],
+def _figures_section(pdf: Any, pngs: list[tuple[str, Any, float]], notes: list[str],
                      simulations: list[dict[str, Any]], headers: dict[str, str]) -> None:
     """Section 5: figures (PNG), absent-figure notes and the simulation metrics."""
     _heading(pdf, "5. Figures")
@@ -214,7 +214,8 @@ def _figures_section(pdf: Any, pngs: list[tuple[str, bytes, float]], notes: list
         width = min(pdf.epw, 165.0)
         if pdf.get_y() + width * aspect + 14 > pdf.page_break_trigger:
             pdf.add_page()
-        pdf.image(io.BytesIO(png), x=pdf.l_margin + (pdf.epw - width) / 2, w=width)
+        source = io.BytesIO(png) if isinstance(png, bytes) else png  # PNG bytes or a PIL image
+        pdf.image(source, x=pdf.l_margin + (pdf.epw - width) / 2, w=width)
         _paragraph(pdf, f"Figure {k}. {caption}", 8, _MUTED)
     if simulations:
         _keep_together(pdf, 30.0)
@@ -265,7 +266,7 @@ def render_pdf(result: dict[str, Any], rendered: tuple[list[dict[str, Any]], lis
     """
     view = _content.build(result)
     found, notes = rendered or _gallery.rendered_figures(result)
-    pngs = [(f["caption"], f["png"], f["aspect"]) for f in found]
+    pngs = [(f["caption"], f["image"] if f.get("image") is not None else f["png"], f["aspect"]) for f in found]
     h = view["header"]
     pdf = _document(f"{h['verdict']} — {h['name']}", f"lmifb design report · {h['name']} · {h['verdict']}")
     pdf.add_page()

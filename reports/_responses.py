@@ -115,22 +115,32 @@ def _colour(i: int, count: int) -> str | None:
     return None if count <= 10 else "#23415e"
 
 
-def _figure(result: dict[str, Any], t: np.ndarray, signals: list[tuple[str, list[np.ndarray]]],
-            title: str, u_max: list[float]) -> Figure:
-    """Stacked axes, one per signal, one curve per vertex; ``±u_max`` on the input axes."""
+def _figure(t: np.ndarray, signals: list[tuple[str, list[np.ndarray], float | None]],
+            title: str) -> Figure:
+    """Stacked axes, one per signal, one curve per vertex; ``±u_max`` on an input's axes.
+
+    ``signals`` holds ``(label, traces, limit)``; a limit far above the traces (less than a quarter
+    used) is written on the axes instead of drawn, so that it does not flatten the curves.
+    """
     fig, axes = figures.stacked_figure(len(signals), 1.45)
     count = len(signals[0][1])
-    for ax, (label, traces) in zip(axes, signals, strict=True):
+    for ax, (label, traces, limit) in zip(axes, signals, strict=True):
         for i, trace in enumerate(traces):
             ax.plot(t, trace, lw=1.2, color=_colour(i, count),
                     label=f"vertex {i + 1}" if count <= 10 or i == 0 else None)
         ax.set_ylabel(label, fontsize=8)
         ax.grid(True, color="#eeeeee", lw=0.5)
-    for ax, (label, _) in zip(axes, signals, strict=True):
-        if label.startswith("u") or "(input)" in label:
-            for k, limit in enumerate(u_max[:1]):
-                ax.axhline(limit, color="tab:red", lw=0.8, label="±u_max" if k == 0 else None)
-                ax.axhline(-limit, color="tab:red", lw=0.8)
+        if limit is None:
+            continue
+        peak = max((float(np.max(np.abs(trace))) for trace in traces), default=0.0)
+        if peak >= 0.25 * limit:
+            ax.axhline(limit, color="tab:red", lw=0.8, label="±u_max")
+            ax.axhline(-limit, color="tab:red", lw=0.8)
+            if ax is not axes[0]:
+                figures.outside_legend(ax)
+        else:
+            ax.text(0.99, 0.94, f"±u_max = ±{limit:g} is off scale ({100 * peak / limit:.1f} % used)",
+                    transform=ax.transAxes, ha="right", va="top", fontsize=7, color="tab:red")
     axes[-1].set_xlabel("time t (s)")
     axes[0].set_title(title, fontsize=9)
     figures.outside_legend(axes[0])
@@ -147,57 +157,70 @@ def _peaks(u: list[np.ndarray]) -> list[float]:
     return [float(np.max(np.abs(trace))) if trace.size else 0.0 for trace in u]
 
 
+def _limit(u_max: list[float], j: int) -> float | None:
+    return u_max[j] if j < len(u_max) else None
+
+
 def default_response_figures(result: dict[str, Any]) -> list[tuple[str, Figure]]:
     """Caption and figure of the default initial-condition and disturbance-step responses."""
     plant = result["plant"]
-    n, q, m, ny = (int(plant[k]) for k in ("n", "q", "m", "ny"))
+    n, q, m, p, ny = (int(plant[k]) for k in ("n", "q", "m", "p", "ny"))
     if n == 0 or not (result.get("augmented") or {}).get("vertices"):
         return []
     data = responses(result)
     t, u_max = data["t"], _u_max(result)
     states = _units.labels(result, "states", n, "x")
-    inputs = _units.labels(result, "inputs", m, "u")
-    first = _units.labels(result, "states", n, "x")[0]
-    signals = [(states[j], [x[j] for x in data["initial"]]) for j in range(min(q, _MAX_ROWS))]
-    signals += [(f"{inputs[j]} (input)", [u[j] for u in data["u_initial"]]) for j in range(min(m, 2))]
-    found = [(_initial_caption(first, _peaks(data["u_initial"]), u_max),
-              _figure(result, t, signals, f"Initial condition {first}(0) = 1, design closed loop",
-                      u_max))]
+    inputs = [f"input {label}" for label in _units.labels(result, "inputs", m, "u")]
+    first = _units.names(result, "states", n, "x")[0]
+    first_unit = _units.units(result, "states", n)[0]
+    one = f"1 {first_unit}" if first_unit else "1"
+    signals: list[tuple[str, list[np.ndarray], float | None]] = [
+        (states[j], [x[j] for x in data["initial"]], None) for j in range(min(q, _MAX_ROWS))]
+    signals += [(inputs[j], [u[j] for u in data["u_initial"]], _limit(u_max, j)) for j in range(min(m, 2))]
+    found = [(_initial_caption(f"{first}(0) = {one}", _peaks(data["u_initial"]), u_max, first_unit),
+              _figure(t, signals, f"Initial condition {first}(0) = {one}, design closed loop"))]
     if data["step"] is not None:
-        disturbance = _units.labels(result, "disturbances", int(plant["p"]), "w")[0]
+        disturbance = _units.names(result, "disturbances", p, "w")[0]
+        unit = _units.units(result, "disturbances", p)[0]
+        step = f"{disturbance} = {'1 ' + unit if unit else '1'}"
         if ny > 0:
             outputs = _units.labels(result, "outputs", ny, "y")
             loops = data["loops"]
             signals = [(outputs[j], [loops[i]["C"][j] @ x + loops[i]["G"][j, 0]
-                                     for i, x in enumerate(data["step"])]) for j in range(min(ny, _MAX_ROWS))]
+                                     for i, x in enumerate(data["step"])], None)
+                       for j in range(min(ny, _MAX_ROWS))]
         else:
-            signals = [(states[j], [x[j] for x in data["step"]]) for j in range(min(q, _MAX_ROWS))]
-        signals += [(f"{inputs[j]} (input)", [u[j] for u in data["u_step"]]) for j in range(min(m, 2))]
-        found.append((_step_caption(disturbance, _peaks(data["u_step"]), u_max, ny > 0),
-                      _figure(result, t, signals, f"Disturbance step {disturbance} = 1 from rest", u_max)))
+            signals = [(states[j], [x[j] for x in data["step"]], None) for j in range(min(q, _MAX_ROWS))]
+        signals += [(inputs[j], [u[j] for u in data["u_step"]], _limit(u_max, j)) for j in range(min(m, 2))]
+        found.append((_step_caption(step, _peaks(data["u_step"]), u_max, ny > 0, unit),
+                      _figure(t, signals, f"Disturbance step {step} from rest")))
     return found
 
 
-def _scale_words(peaks: list[float], u_max: list[float], what: str) -> str:
-    """Peak ``|u|`` per vertex and, with a limit, how large ``what`` may be in the linear loop."""
-    text = "peak |u| " + ", ".join(f"{p:.4g} (vertex {i + 1})" for i, p in enumerate(peaks))
+def _scale_words(peaks: list[float], u_max: list[float], what: str, unit: str | None) -> str:
+    """Peak ``|u|`` (all inputs) per vertex and, with limits, how large ``what`` may be."""
+    text = "largest |u| " + ", ".join(f"{p:.4g} (vertex {i + 1})" for i, p in enumerate(peaks))
     worst = max(peaks, default=0.0)
     if u_max and worst > 0:
-        text += (f"; with u_max = {u_max[0]:g}, |u| stays within the limit for {what} up to "
-                 f"{u_max[0] / worst:.4g} (the loop is linear)")
+        scale = f"{min(u_max) / worst:.4g}{' ' + unit if unit else ''}"
+        text += (f"; the loop is linear, so |u| ≤ min u_max = {min(u_max):g} holds for {what} up to "
+                 f"{scale}")
     return text
 
 
-def _initial_caption(first: str, peaks: list[float], u_max: list[float]) -> str:
-    return (f"Default initial-condition response of the design closed loop at every vertex (the design "
-            f"file has no simulation): {first}(0) = 1, every other plant state 0, the controller "
-            f"state at its default (z(0) = 0 for position feedback, g(0) = 0 for velocity feedback). "
-            f"Computed in the report from the stored matrices (exact discretization). "
-            f"{_scale_words(peaks, u_max, 'an initial ' + first)}.")
+def _initial_caption(start: str, peaks: list[float], u_max: list[float], unit: str | None) -> str:
+    first = start.split("(0)")[0]
+    return (f"Default initial-condition response of the design closed loop at every vertex (no "
+            f"simulation run to draw): {start}, every other plant state 0, the controller state at "
+            f"its default (z(0) = 0 for position feedback, g(0) = 0 for velocity feedback). Computed "
+            f"in the report from the stored matrices (exact discretization). "
+            f"{_scale_words(peaks, u_max, 'an initial ' + first, unit)}.")
 
 
-def _step_caption(disturbance: str, peaks: list[float], u_max: list[float], outputs: bool) -> str:
+def _step_caption(step: str, peaks: list[float], u_max: list[float], outputs: bool,
+                  unit: str | None) -> str:
     shown = "performance outputs y" if outputs else "positions"
+    name = step.split(" = ")[0]
     return (f"Default disturbance-step response of the design closed loop at every vertex: "
-            f"{disturbance} = 1 for t ≥ 0 from rest; {shown} and input. "
-            f"{_scale_words(peaks, u_max, 'a step of ' + disturbance)}.")
+            f"{step} for t ≥ 0 from rest; {shown} and inputs. "
+            f"{_scale_words(peaks, u_max, 'a step of ' + name, unit)}.")

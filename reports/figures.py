@@ -273,6 +273,7 @@ def sigma_plot(result: dict[str, Any]) -> Figure | None:
     if top > 0:
         ax.set_ylim(bottom=top * 1e-3, top=top * 2.5)
     ax.set_xscale("symlog", linthresh=float(omega[1]), linscale=0.35)
+    ax.minorticks_off()  # the major decades are enough, and every tick costs a draw
     ax.set_xlim(0.0, float(omega[-1]))
     ax.set(xlabel="frequency ω (rad/s); 0 = DC (dots)", ylabel=_sigma_label(result),
            title="Disturbance to performance output, design closed loop")
@@ -357,9 +358,38 @@ def raster_dpi(fig: Figure) -> float:
 
 def figure_to_png(fig: Figure, dpi: float | None = None) -> bytes:
     """Serialize a figure as PNG bytes at ``dpi`` (default :func:`raster_dpi`)."""
+    return image_to_png(figure_to_image(fig, dpi))
+
+
+def figure_to_image(fig: Figure, dpi: float | None = None) -> Any:
+    """Draw a figure once with Agg at ``dpi`` and return it as an RGB :class:`PIL.Image.Image`.
+
+    RGB (no alpha channel) so that the PDF embeds it without splitting out a soft mask, and the
+    same pixels serve the HTML's PNG.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    previous = fig.get_dpi()
+    fig.set_dpi(dpi or raster_dpi(fig))
+    fig.set_facecolor("white")
+    try:
+        fig.canvas.draw()
+        canvas: Any = fig.canvas
+        rgba = canvas.buffer_rgba()
+        image = Image.frombuffer("RGBA", (int(rgba.shape[1]), int(rgba.shape[0])), rgba.tobytes(),
+                                 "raw", "RGBA", 0, 1).convert("RGB")
+    finally:
+        fig.set_dpi(previous)
+    return image
+
+
+def image_to_png(image: Any) -> bytes:
+    """PNG bytes of a PIL image, lightly compressed (the encoder's time matters more than bytes)."""
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi or raster_dpi(fig), facecolor="white",
-                metadata={"Software": None})
+    image.save(buffer, format="PNG", compress_level=1)
     return buffer.getvalue()
 
 

@@ -32,6 +32,8 @@ _OPEN_STYLE = {"color": "#9a9a9a", "linewidth": 0.8}
 _DENSE = 150
 _SUSTAINED = 0.2
 _BINS = 100
+#: Long traces are drawn from at most twice this many samples (each bucket's min and max).
+_BUCKETS = 900
 
 
 def simulation_runs(result: dict[str, Any]) -> list[dict[str, Any]]:
@@ -94,10 +96,30 @@ def envelope(t: np.ndarray, signal: np.ndarray, bins: int = _BINS
     return middle, lower, upper
 
 
+def thinned(t: np.ndarray, signal: np.ndarray, buckets: int = _BUCKETS
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """At most ``2 * buckets`` samples of a trace, keeping each bucket's minimum and maximum (in
+    time order), so that a line drawn at the report's width shows the same peaks."""
+    if signal.size <= 2 * buckets:
+        return t, signal
+    edges = np.linspace(0, signal.size, buckets + 1).astype(int)
+    keep = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        low, high = a + int(np.argmin(signal[a:b])), a + int(np.argmax(signal[a:b]))
+        keep.extend(sorted((low, high)))
+    index = np.asarray(keep)
+    return t[index], signal[index]
+
+
+def _line(ax, t: np.ndarray, signal: np.ndarray, **style: Any) -> Any:
+    """``ax.plot`` of a thinned trace."""
+    return ax.plot(*thinned(t, signal), **style)[0]
+
+
 def _trace(ax, t: np.ndarray, signal: np.ndarray, dense: bool, label: str, **style: Any) -> Any:
     """A line, or for a dense trace its min/max envelope as a filled band."""
     if not dense:
-        return ax.plot(t, signal, label=label, **style)[0]
+        return _line(ax, t, signal, label=label, **style)
     middle, lower, upper = envelope(t, signal)
     colour = style.get("color")
     label = label + ", envelope" if label else ""
@@ -112,7 +134,7 @@ def _open_loop_line(ax, t: np.ndarray, signal: np.ndarray | None, dense: bool, l
     if signal is None:
         return
     if not dense:
-        ax.plot(t, signal, label=label, zorder=1, **_OPEN_STYLE)
+        _line(ax, t, signal, label=label, zorder=1, **_OPEN_STYLE)
         return
     middle, lower, upper = envelope(t, signal)
     ax.plot(middle, upper, label=label, zorder=1, **_OPEN_STYLE)
@@ -155,7 +177,7 @@ def _group_label(result: dict[str, Any], rows: range, title: str) -> str:
     """``positions d (m)``: the title with the distinct stated units of the states of ``rows``."""
     count = int((result.get("plant") or {}).get("n") or 2 * len(rows))
     every = _units.units(result, "states", count)
-    found = list(dict.fromkeys(every[i] for i in rows if i < count and every[i]))
+    found = list(dict.fromkeys(str(every[i]) for i in rows if i < count and every[i]))
     return _units.with_unit(title, ", ".join(found) if found else None)
 
 
@@ -176,7 +198,7 @@ def _states_figure(result: dict[str, Any], run: dict[str, Any], names: list[str]
                             "open loop (u = 0)" if k == 0 and opened is not None else None)
             _trace(ax, t, x[i], dense, f"{names[i]} (realized)", color=colour)
             if not dense:
-                ax.plot(t, design[i], **_DESIGN_STYLE)
+                _line(ax, t, design[i], **_DESIGN_STYLE)
         if not dense_any:
             ax.plot([], [], label="design loop (full-state K)", **_DESIGN_STYLE)
         _switch_line(ax, run)
@@ -215,9 +237,9 @@ def _input_figure(result: dict[str, Any], run: dict[str, Any], names: list[str])
         dense_any |= dense
         _trace(ax, t, u[i], dense, f"{names[i]} (applied)", color=f"C{i}")
         if not dense:
-            ax.plot(t, design[i], **_DESIGN_STYLE)
+            _line(ax, t, design[i], **_DESIGN_STYLE)
         if run.get("u_command") is not None:
-            ax.plot(t, np.asarray(run["u_command"])[i], linewidth=0.8, label=f"{names[i]} commanded")
+            _line(ax, t, np.asarray(run["u_command"])[i], linewidth=0.8, label=f"{names[i]} commanded")
     u_max = (run.get("metrics") or {}).get("u_max")
     for k, limit in enumerate(u_max or []):
         label = "±u_max" if k == 0 else None
