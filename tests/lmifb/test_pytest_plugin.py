@@ -82,3 +82,32 @@ def test_the_readme_shows_the_gate_with_the_options_the_plugin_has():
     assert "pytest --lmifb" in section and "--junitxml" in section and "runs-on:" in section
     assert options == {"--lmifb-allow-inconclusive", "--lmifb-no-simulate", "--lmifb-timeout"}
     assert all(f'"{o}"' in source for o in options)
+
+
+INCONCLUSIVE_CONFTEST = '''
+import lmifb.cli._gate as gate
+
+def _inconclusive(path, **options):
+    check = {"id": "lmi.hinf.v1", "family": "lmi", "title": "LMI (12) at vertex 1", "status": "inconclusive",
+             "passed": False, "margin": 1e-13, "tolerance": 3e-12, "evidence": {}}
+    return {"name": "edge", "certificate": {"verdict": "inconclusive", "checks": [check], "failed": [],
+                                            "inconclusive": ["lmi.hinf.v1"], "scope": ""}}
+
+gate.check_design = _inconclusive
+'''
+
+
+def test_an_inconclusive_certificate_lists_the_open_checks_and_is_skipped_only_when_allowed(pytester):
+    """The verdict itself is inconclusive (a margin inside its rigorous tolerance): check_design is
+    replaced in the test session by one that returns such a certificate."""
+    pytester.makeconftest(INCONCLUSIVE_CONFTEST)
+    folder = pytester.path / "designs"
+    folder.mkdir()
+    shutil.copy(EXAMPLES / "pendulum_position.json", folder / "edge.json")
+    failed = pytester.runpytest_subprocess("--lmifb", str(folder), *FAST)
+    failed.assert_outcomes(failed=1)
+    out = failed.stdout.str()
+    assert "edge: INCONCLUSIVE" in out and "lmi.hinf.v1: margin 1e-13 (tolerance 3e-12)" in out
+    skipped = pytester.runpytest_subprocess("--lmifb", str(folder), "--lmifb-allow-inconclusive", "-rs", *FAST)
+    skipped.assert_outcomes(skipped=1)
+    assert "lmi.hinf.v1: margin 1e-13" in skipped.stdout.str()
