@@ -8,12 +8,9 @@ text that comes from the user (names, description) is escaped.
 from __future__ import annotations
 
 from html import escape
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .result import Design
 
 
 def _number(value: Any) -> str:
@@ -29,8 +26,9 @@ def matrix_html(a: np.ndarray | None) -> str:
     return f"<table>{rows}</table>"
 
 
-def design_html(design: Design) -> str:
-    """The designed (or audited) controller as an HTML table: what, against which region, the gain."""
+def design_html(design: Any) -> str:
+    """The designed (or audited) controller (a :class:`~lmifb.result.Design`; not imported here, which
+    would be a cycle) as an HTML table: what, against which region, the gain."""
     spec, plant = design.spec, design.spec.plant
     region = spec.region
     rows = [
