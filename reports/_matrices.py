@@ -69,11 +69,21 @@ def _vertex(plant: dict[str, Any], index: int, vertex: dict[str, Any]) -> dict[s
               "C": (outs, states), "D": (outs, inputs), "G": (outs, dist)}
     tables = [matrix_table(f"{key}{_sub(index + 1)}", vertex.get(key), *shapes[key])
               for key in shapes if key in vertex]
-    corners = ((plant.get("parametric") or {}).get("vertex_parameters") or [])
+    parametric = plant.get("parametric") or {}
+    # the physical corner when there is one, else the corner of the (lifted) coordinate box
+    corners = parametric.get("vertex_parameters") or parametric.get("vertex_coordinates") or []
     corner = corners[index] if index < len(corners) else {}
     return {"title": f"Vertex {index + 1}",
-            "corner": ", ".join(f"{k} = {number(v)}" for k, v in corner.items()),
+            "corner": ", ".join(_corner_words(k, v) for k, v in corner.items()),
             "tables": [t for t in tables if not t["empty"]]}
+
+
+def _corner_words(name: str, value: Any) -> str:
+    """``k = v``; a lifted reciprocal ``1/(p)`` also names the parameter value it stands for."""
+    words = f"{name} = {number(value)}"
+    if name.startswith("1/(") and name.endswith(")") and name[3:-1].isidentifier() and float(value):
+        words += f" ({name[3:-1]} = {number(1.0 / float(value))})"
+    return words
 
 
 def _sub(index: int) -> str:

@@ -28,7 +28,7 @@ def check_table(pdf: Any, rows: list[dict[str, str]], evidence: bool = False) ->
                    borders_layout="HORIZONTAL_LINES", line_height=3.8, headings_style=heading,
                    padding=(0.8, 1.2)) as table:
         header = table.row()
-        for title in ("id", "check", "status", "margin / tol", "margin", "tolerance"):
+        for title in ("id", "check", "status", "margin / tol", "margin", "tol."):
             header.cell(title)
         for check in rows:
             text, fill = STATUS_COLOURS.get(check["status"], STATUS_COLOURS["inconclusive"])

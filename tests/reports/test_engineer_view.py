@@ -252,3 +252,12 @@ def test_pdf_simulation_metrics_are_a_table(pendulum_result, monkeypatch):
     assert "vertexpeak" not in text.replace(" ", "")
     assert "phi: 0.41" in text and "phi_dot: 0.385" in text and "phi: 0.5576" in text
     assert "margin / tol" in text
+
+
+def test_vertex_titles_name_their_corner_in_the_parameter_too():
+    from reports import _matrices
+
+    result = _suspension_like()
+    result["plant"].update({"S": [[1.0]], "E": [[-1.0]]})
+    corners = [v["corner"] for v in _matrices.plant_section(result)["vertices"]]
+    assert corners == ["1/(M) = 0.5 (M = 2)", "1/(M) = 1 (M = 1)"]
