@@ -2,19 +2,16 @@
 
 One HTML string: inline CSS, figures as PNG ``data:`` URIs (the same raster the PDF prints, so each
 figure is drawn once), no scripts and no external URLs. Every piece of text that comes from the
-document is escaped by Jinja2's autoescape; nothing is inserted unescaped. Equation numbers refer to the paper in
-``../shared/paper/``.
+document is escaped by Jinja2's autoescape; nothing is inserted unescaped. Equation numbers refer
+to the paper in ``../shared/paper/``.
 """
 
 from __future__ import annotations
 
 import base64
-import re
 from typing import Any
 
 from reports import _content, _gallery
-
-_ID = re.compile(r'\bid="([^"]+)"')
 
 
 def _environment():
@@ -24,27 +21,6 @@ def _environment():
     return jinja2.Environment(loader=jinja2.PackageLoader("reports", "templates"),
                               autoescape=True, trim_blocks=True, lstrip_blocks=True,
                               undefined=jinja2.StrictUndefined)
-
-
-def scoped_svg(svg: str, prefix: str) -> str:
-    """Prefix every ``id`` (and its ``#id`` references) so several SVGs can share one page.
-
-    Parameters
-    ----------
-    svg : str
-        SVG markup from :func:`reports.figures.figure_to_svg`.
-    prefix : str
-        A prefix unique to this figure in the page.
-
-    Returns
-    -------
-    str
-        The same drawing with ids ``prefix + id``.
-    """
-    for name in sorted(set(_ID.findall(svg)), key=len, reverse=True):
-        svg = svg.replace(f'id="{name}"', f'id="{prefix}{name}"')
-        svg = svg.replace(f'#{name})', f'#{prefix}{name})').replace(f'#{name}"', f'#{prefix}{name}"')
-    return svg
 
 
 def render_html(result: dict[str, Any], rendered: tuple[list[dict[str, Any]], list[str]] | None = None
