@@ -113,7 +113,7 @@ def _title_block(pdf: Any, h: dict[str, Any]) -> None:
     pdf.set_font(pdf.sans, size=8.5)
     pdf.set_text_color(*_INK)
     pdf.multi_cell(0, 4.4, pdf.clean(h["verdict_sentence"]), border="LBR", fill=True,
-                   new_x="LMARGIN", new_y="NEXT", padding=(0, 2.5, 2, 2.5))
+                   new_x="LMARGIN", new_y="NEXT", padding=(0, 2.5, 2, 2.5), align="L")
     pdf.set_line_width(0.2)
     pdf.set_y(max(pdf.get_y(), top + 18) + 3)
     _pdf_tables.key_value_table(pdf, [
