@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ._expr import Expression
 from ._parametric import build_parametric, compile_matrix
 from .errors import DesignFileError
 from .model import (
@@ -60,11 +61,13 @@ def _parametric(par: dict[str, Any] | None, dims: tuple[int, int, int, int, int]
     n, q, m, p, ny = dims
     params = {k: ((v["value"], v["value"]) if "value" in v else (v["min"], v["max"]))
               for k, v in par["parameters"].items()}
-    compiled, problems = {}, []
+    compiled: dict[str, list[list[Expression | float]]] = {}
+    problems: list[tuple[str, str]] = []
     for key, rows in par["expressions"].items():
         c, errs = compile_matrix(rows, set(params), f"$.plant.parametric.expressions.{key}")
         problems += errs
-        compiled[key] = c
+        if c is not None:
+            compiled[key] = c
     if problems:
         raise DesignFileError(problems)
     shapes = {"A": (n, n), "B": (n, m), "H": (n, p), "C": (ny, n), "D": (ny, m), "G": (ny, p)}

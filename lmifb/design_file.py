@@ -296,10 +296,10 @@ def build_plant(raw: Mapping[str, Any], output: Mapping[str, Any] | None, scope:
     shapes = _shapes(compiled, raw.get("positions"), problems)
     if problems:
         raise DesignFileError(problems)
-    for key, (rows, cols) in shapes.items():
-        if key not in sources and rows and cols:   # an omitted block (e.g. output.G) is zero; results.json
-            compiled[key] = [[0.0] * cols for _ in range(rows)]      # must still hold its expressions
-            sources[key] = [["0.0"] * cols for _ in range(rows)]
+    for key, (n_rows, n_cols) in shapes.items():
+        if key not in sources and n_rows and n_cols:   # an omitted block (e.g. output.G) is zero;
+            compiled[key] = [[0.0] * n_cols for _ in range(n_rows)]   # results.json still holds it
+            sources[key] = [["0.0"] * n_cols for _ in range(n_rows)]
     form = build_parametric(params, compiled, sources, shapes, scope=scope, max_vertices=max_vertices,
                             positions=raw.get("positions"))
     verts = [v.as_dict() for v in polytope_vertices(form)]

@@ -174,10 +174,10 @@ class PolytopicPlant:
 
     def at(self, beta: Sequence[float]) -> PlantVertex:
         """Plant at ``beta`` on the unit simplex, Eq. (3)."""
-        beta = np.asarray(beta, dtype=float)
-        if beta.shape != (len(self.vertices),) or np.any(beta < 0) or abs(beta.sum() - 1) > 1e-12:
+        weights = np.asarray(beta, dtype=float)
+        if weights.shape != (len(self.vertices),) or np.any(weights < 0) or abs(weights.sum() - 1) > 1e-12:
             raise ValueError(f"beta must be a point of the unit simplex of dimension {len(self.vertices)}")
-        return PlantVertex(**{k: sum(b * getattr(v, k) for b, v in zip(beta, self.vertices, strict=True))
+        return PlantVertex(**{k: sum(b * getattr(v, k) for b, v in zip(weights, self.vertices, strict=True))
                               for k in MATRICES})
 
 
@@ -215,7 +215,7 @@ def check_kinematics(vertices: Sequence[PlantVertex], q: int) -> tuple[np.ndarra
             raise AssumptionError(f"kinematic structure: E = H[:q] must be the same at every vertex; "
                                   f"{label} differs from vertex 1")
     smin = np.linalg.svd(S, compute_uv=False)[-1]
-    if smin <= 1e-12 * max(1.0, np.linalg.norm(S, 2)):
+    if smin <= 1e-12 * max(1.0, float(np.linalg.norm(S, 2))):
         raise AssumptionError(f"kinematic structure: S = A[:q,q:] must be invertible (d' = S v + E w); "
                               f"its smallest singular value is {smin:.3g}")
     return S, E

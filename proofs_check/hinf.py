@@ -93,6 +93,7 @@ class _Modal:
     def __init__(self, A: np.ndarray):
         n = A.shape[0]
         self.lam, self.V = np.linalg.eig(A)
+        self.W: np.ndarray | None
         try:
             self.W = np.linalg.inv(self.V)
         except np.linalg.LinAlgError:
@@ -269,7 +270,7 @@ class _Evaluator:
         # Relative error of the modal form near the least damped resonance, to first order: the
         # eigenvalues are off by about eps ||A|| kappa, which the peak feels divided by |Re lambda|.
         self.modal_error = math.inf
-        if self.modal_ok and self.n:
+        if self.modal_ok and self.n and modal.W is not None:
             kappa_i = np.linalg.norm(modal.V, axis=0) * np.linalg.norm(modal.W, axis=1)
             with np.errstate(divide="ignore"):
                 self.modal_error = float(10 * EPS * np.linalg.norm(A)
@@ -560,7 +561,7 @@ def _hamiltonian(A, B, C, D, gamma):
 def _crossing_frequencies(Hm: np.ndarray) -> np.ndarray:
     """Candidate :math:`\\omega \\ge 0` with :math:`j\\omega` (nearly) an eigenvalue of ``Hm``."""
     lam = np.linalg.eigvals(Hm)
-    scale = max(np.linalg.norm(Hm, 1), 1e-300)
+    scale = max(float(np.linalg.norm(Hm, 1)), 1e-300)
     near = np.abs(lam.real) <= _IMAG_AXIS_RTOL * scale
     return np.unique(np.abs(lam[near].imag))
 
@@ -766,7 +767,8 @@ def hinf_norm_many(systems, rtol: float = 1e-9) -> list[HinfNorm]:
     out: list[HinfNorm] = []
     hint = math.nan
     for system in systems:
-        h = _hinf_norm(*system, rtol=rtol, hint=hint)
+        A, B, C, D = system
+        h = _hinf_norm(A, B, C, D, rtol=rtol, hint=hint)
         out.append(h)
         if h.stable and math.isfinite(h.frequency):
             hint = h.frequency
