@@ -20,7 +20,7 @@ from typing import Any
 import lmifb
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = ("quanser_suspension_position", "quanser_suspension_velocity", "pendulum_position",
+EXAMPLES = ("quanser_suspension_position", "pendulum_position", "quanser_suspension_velocity",
             "pendulum_velocity", "mimo_building_position", "mimo_building_velocity")
 
 

@@ -78,7 +78,11 @@ def _solve_line_point(vertices: list[PlantVertex], families: list[tuple[str, flo
             E = (_hinf_block(cp, v, Xi, W, Z, mu, eps) if family == "hinf"
                  else _region_blocks(cp, v, Xi, W, Z, family, param, eps))
             cons.append((E + E.T) / 2 << -_EPS * np.eye(E.shape[0]))
-    problem = cp.Problem(cp.Minimize(mu if any(f == "hinf" for f, _ in families) else 0), cons)
+    if not any(f == "hinf" for f, _ in families):
+        # region only: minimize kappa >= ||Z||; with W + W^T >= 2 I, ||W^-1|| <= 1 so ||K_hat|| <= kappa
+        # (the common-X min-gain design, X >= I and ||M|| <= kappa, is W = X, Z = M)
+        cons += [W + W.T >> 2 * np.eye(n), cp.bmat([[mu * np.eye(m), Z], [Z.T, mu * np.eye(n)]]) >> 0]
+    problem = cp.Problem(cp.Minimize(mu), cons)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -95,8 +99,8 @@ def _solve_line_point(vertices: list[PlantVertex], families: list[tuple[str, flo
 def parameter_dependent_gain(vertices: tuple[PlantVertex, ...], families: list[tuple[str, float]],
                              X_common: np.ndarray, K_common: np.ndarray, solver: str = "CLARABEL"
                              ) -> tuple[np.ndarray, dict[str, Any]]:
-    """The gain of the line search over ``epsilon`` with the smallest ``mu`` (region-only designs:
-    the first feasible point), in the original coordinates, and a report of the search."""
+    """The gain of the line search over ``epsilon`` with the smallest ``mu`` (region-only designs: the
+    smallest gain bound ``kappa``), in the original coordinates, and a report of the search."""
     T, scaled = _transform(vertices, X_common)
     K_hat_common = K_common @ T
     rate = max(float(np.linalg.norm(v.A - v.B @ K_hat_common, 2)) for v in scaled)
@@ -108,8 +112,6 @@ def parameter_dependent_gain(vertices: tuple[PlantVertex, ...], families: list[t
         tried.append({"epsilon": eps, "mu": None if found is None else found[0]})
         if found is not None and (best is None or found[0] < best[0]):
             best = (found[0], found[1], eps)
-        if found is not None and not any(fam == "hinf" for fam, _ in families):
-            break
     if best is None:
         return K_common, {"line_search": tried, "epsilon": None, "mu": None, "fallback": "common-X gain"}
     K = best[1] @ np.linalg.inv(T)
@@ -169,6 +171,13 @@ def certify_gain(base, K: np.ndarray, families: list[tuple[str, float]]
     return mu, entries
 
 
+def _worse(proved, K, common, K_common) -> bool:
+    """Whether the line-search gain is worse: larger proved mu (hinf), else a larger ||K||_2."""
+    if proved[0] is not None and common[0] is not None:
+        return bool(proved[0] > common[0])
+    return bool(np.linalg.norm(K, 2) > np.linalg.norm(K_common, 2))
+
+
 def synthesize_parameter_dependent(spec, base, solver: str = "CLARABEL"):
     """The ``"certificate": "parameter-dependent"`` design: the line-search gain if it is certified and
     not worse than the common-X gain ``base.K`` (else ``base.K`` with parameter-dependent
@@ -178,10 +187,11 @@ def synthesize_parameter_dependent(spec, base, solver: str = "CLARABEL"):
 
     families = _families(spec, base)
     K, report = parameter_dependent_gain(base.augmented, families, base.X, base.K, solver)
-    proved = certify_gain(base, K, families)
-    if proved is None or (base.mu is not None and proved[0] is not None and proved[0] > base.mu):
-        K, report = base.K, {**report, "fallback": "common-X gain (line-search gain not better/proved)"}
-        proved = certify_gain(base, K, families)
+    proved, common = certify_gain(base, K, families), certify_gain(base, base.K, families)
+    if proved is None or (common is not None and _worse(proved, K, common, base.K)):
+        K, proved = base.K, common
+        report = {**report, "fallback": "common-X gain with parameter-dependent certificates (the "
+                                        "line-search gain was not better or not proved)"}
     if proved is None:
         from .errors import SolverError
         raise SolverError("no parameter-dependent certificate could be proved for the gain "
