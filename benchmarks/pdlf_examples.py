@@ -17,6 +17,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import lmifb
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,6 +45,7 @@ def run_example(name: str, starts: int) -> dict[str, Any]:
         t0 = time.perf_counter()
         wc = lmifb.analyze(design, starts=starts)
         out[certificate] = {"gamma": design.gamma, "design_s": seconds,
+                            "gain_norm": float(np.linalg.norm(design.K, 2)),
                             "analysis_s": time.perf_counter() - t0, "analysis": wc.to_json()}
     return out
 
@@ -65,6 +68,12 @@ def tables(rows: list[dict[str, Any]]) -> str:
         lines.append(f"| {r['example']} | {_f(c['gamma'])} | {_f(hc['sampled'])} | "
                      f"{_f(hc['parameter_dependent'])} | {_f(p.get('gamma'))} | {_f(hp.get('sampled'))} | "
                      f"{_f(c['design_s'], 2)} / {_f(p.get('design_s'), 2)} |")
+    lines += ["", "| example | ||K|| common-X design | ||K|| PD design | design s (common / PD) |",
+              "|---|---:|---:|---:|"]
+    for r in rows:
+        c, p = r.get("common", {}), r.get("parameter-dependent", {})
+        lines.append(f"| {r['example']} | {_f(c.get('gain_norm'))} | {_f(p.get('gain_norm'))} | "
+                     f"{_f(c.get('design_s'), 2)} / {_f(p.get('design_s'), 2)} |")
     lines += ["", "| example | design | quantity | sampled worst | common-X bound | PDLF bound "
               "| ratio common-X | ratio PDLF | required |", "|---|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
