@@ -64,3 +64,13 @@ def test_a_given_gain_cannot_ask_for_a_synthesis_certificate() -> None:
     doc = _doc("quanser_suspension_position_paper_gain", certificate="parameter-dependent")
     with pytest.raises(lmifb.DesignFileError, match=r"\$\.certificate: 'parameter-dependent' is a synthesis"):
         lmifb.load_design(doc)
+
+
+def test_region_only_design_has_no_larger_gain_and_is_certified() -> None:
+    import numpy as np
+    doc = _doc("pendulum_position", certificate="parameter-dependent")
+    common = lmifb.synthesize(lmifb.load_design(_doc("pendulum_position")))
+    pd = lmifb.synthesize(lmifb.load_design(doc))
+    assert pd.gamma is None and np.linalg.norm(pd.K, 2) <= np.linalg.norm(common.K, 2)
+    cert = proofs_check.verify(pd.to_json(), design=doc)
+    assert cert.verdict is proofs_check.Verdict.CERTIFIED, [c.id for c in cert.checks if not c.passed]
