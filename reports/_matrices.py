@@ -6,8 +6,10 @@ Equation numbers refer to the paper in ``../shared/paper/``; the document format
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
+from reports import _units
 from reports._format import matrix_table, number
 
 #: At most this many vertices are printed in full; the rest are summarized.
@@ -28,23 +30,45 @@ def plant_section(result: dict[str, Any]) -> dict[str, Any]:
     return {
         "dims": {k: int(plant[k]) for k in ("n", "q", "m", "p", "ny")},
         "n_vertices": len(vertices),
-        "names": {k: ", ".join(_names(plant, k)) or "—"
+        "names": {k: ", ".join(_units.labels(result, k, len(_names(plant, k)), "")) or "—"
                   for k in ("states", "inputs", "disturbances", "outputs")},
-        "parameters": parameter_rows(plant.get("parametric")),
+        "parameters": parameter_rows(plant.get("parametric"), result),
         "canonical": bool(plant.get("canonical")),
         "S": matrix_table("S", plant.get("S"), states[:q], states[q:],
                           "d′ = S v + E w (kinematic structure)"),
         "E": matrix_table("E", plant.get("E"), states[:q], _names(plant, "disturbances")),
-        "vertices": [_vertex(plant, i, v) for i, v in enumerate(vertices[:MAX_VERTICES_SHOWN])],
+        "vertices": [_vertex(plant, i, v, checker_corner(result, i))
+                     for i, v in enumerate(vertices[:MAX_VERTICES_SHOWN])],
         "hidden_vertices": max(len(vertices) - MAX_VERTICES_SHOWN, 0),
     }
 
 
-def parameter_rows(parametric: dict[str, Any] | None) -> list[dict[str, str]]:
-    """Physical parameters: name, interval or value, and whether the matrices are affine in it."""
+def checker_coordinates(result: dict[str, Any]) -> list[dict[str, Any]] | None:
+    """The polytope coordinates the checker derived (certificate check ``scope.enclosure``), or None."""
+    for c in (result.get("certificate") or {}).get("checks", []):
+        if c.get("id") == "scope.enclosure" and c.get("status") == "pass":
+            return list((c.get("evidence") or {}).get("coordinates") or [])
+    return None
+
+
+def _affinity_words(name: str, coords: list[dict[str, Any]] | None) -> str:
+    """How the checker covers a parameter: multi-affine, or lifted through which atoms (never the
+    designer's stored flag: that is a claim, not a proof)."""
+    if coords is None:
+        return "—"
+    atoms = [c["expression"] for c in coords if c.get("kind") == "lifted"
+             and re.search(rf"\b{re.escape(name)}\b", str(c.get("expression", "")))]
+    if atoms:
+        return "no: lifted as " + ", ".join(atoms[:3])
+    return "yes" if any(c.get("kind") == "parameter" and c.get("name") == name for c in coords) else "—"
+
+
+def parameter_rows(parametric: dict[str, Any] | None, result: dict[str, Any] | None = None
+                   ) -> list[dict[str, str]]:
+    """Physical parameters: name, interval or value, and how the checker covers it."""
     if not parametric:
         return []
-    affine = parametric.get("affine") or {}
+    coords = checker_coordinates(result or {})
     rows = []
     for name, spec in (parametric.get("parameters") or {}).items():
         if "value" in spec:
@@ -52,16 +76,27 @@ def parameter_rows(parametric: dict[str, Any] | None) -> list[dict[str, str]]:
         else:
             span, kind = f"[{number(spec.get('min'))}, {number(spec.get('max'))}]", "interval"
         rows.append({"name": str(name), "span": span, "kind": kind,
-                     "affine": _yes_no(affine.get(name))})
+                     "affine": _affinity_words(str(name), coords) if kind == "interval" else "—"})
     return rows
 
 
-def _yes_no(value: Any) -> str:
-    """``yes`` / ``no`` for a boolean, ``—`` for anything else."""
-    return {True: "yes", False: "no"}[value] if isinstance(value, bool) else "—"
+def checker_corner(result: dict[str, Any], index: int) -> dict[str, float]:
+    """The coordinate corner of stored vertex ``index`` as the checker derived it: only when the
+    checker found the stored vertices to be its own corners in the same order (lexicographic, first
+    coordinate slowest, min before max); otherwise no label (a stored corner is a claim, not a fact)."""
+    coords = checker_coordinates(result)
+    same = any(c.get("id") == "consistency.scope-vertices" and c.get("status") == "pass"
+               and (c.get("evidence") or {}).get("same_order") is True
+               for c in (result.get("certificate") or {}).get("checks", []))
+    if not coords or not same or index >= 2 ** len(coords):
+        return {}
+    bits = [(index >> (len(coords) - 1 - k)) & 1 for k in range(len(coords))]
+    return {str(c.get("expression", c.get("name"))): float(c["max"] if b else c["min"])
+            for c, b in zip(coords, bits, strict=True)}
 
 
-def _vertex(plant: dict[str, Any], index: int, vertex: dict[str, Any]) -> dict[str, Any]:
+def _vertex(plant: dict[str, Any], index: int, vertex: dict[str, Any],
+            corner: dict[str, float]) -> dict[str, Any]:
     """One vertex's matrices, labelled with its parameter corner when the plant is parametric."""
     states, inputs = _names(plant, "states"), _names(plant, "inputs")
     dist, outs = _names(plant, "disturbances"), _names(plant, "outputs")
@@ -69,10 +104,6 @@ def _vertex(plant: dict[str, Any], index: int, vertex: dict[str, Any]) -> dict[s
               "C": (outs, states), "D": (outs, inputs), "G": (outs, dist)}
     tables = [matrix_table(f"{key}{_sub(index + 1)}", vertex.get(key), *shapes[key])
               for key in shapes if key in vertex]
-    parametric = plant.get("parametric") or {}
-    # the physical corner when there is one, else the corner of the (lifted) coordinate box
-    corners = parametric.get("vertex_parameters") or parametric.get("vertex_coordinates") or []
-    corner = corners[index] if index < len(corners) else {}
     return {"title": f"Vertex {index + 1}",
             "corner": ", ".join(_corner_words(k, v) for k, v in corner.items()),
             "tables": [t for t in tables if not t["empty"]]}
