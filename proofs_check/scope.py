@@ -427,9 +427,10 @@ def _same_polytope(data: ResultData, scope: Scope) -> Check:
         return np.array([np.concatenate([getattr(v, k).ravel() for k in MATRICES]) for v in vs])
     mine, stored = flat(scope.vertices), flat(data.vertices)
     scale = max(1.0, float(np.max(np.abs(mine), initial=0.0)))
-    ok, worst = mine.shape == stored.shape, math.inf
+    ok, worst, same_order = mine.shape == stored.shape, math.inf, False
     if ok and mine.size:
         worst = float(np.max(np.abs(mine - stored))) / scale
+        same_order = worst <= 1e-9
         if worst > 1e-9 and len(mine) * len(stored) <= 1_000_000:
             gaps = np.max(np.abs(mine[:, None, :] - stored[None, :, :]), axis=2) / scale
             worst = max(float(gaps.min(axis=1).max()), float(gaps.min(axis=0).max()))
@@ -438,7 +439,8 @@ def _same_polytope(data: ResultData, scope: Scope) -> Check:
     return Check.from_margin("consistency.scope-vertices", "consistency",
                              "stored plant vertices are the corners the checker derives for the scope",
                              1e-9 - worst if ok else -math.inf, 0.0,
-                             {"n_derived": len(mine), "n_stored": len(stored), "relative_difference": worst})
+                             {"n_derived": len(mine), "n_stored": len(stored), "relative_difference": worst,
+                              "same_order": same_order})
 
 
 def derive_scope(data: ResultData, design: Mapping[str, Any] | None = None) -> Scope:

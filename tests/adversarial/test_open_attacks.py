@@ -44,8 +44,6 @@ def _forged_report() -> str:
     return render_html(doc, {})
 
 
-@pytest.mark.xfail(strict=True, reason="reports prints the stored plant.parametric.affine flag "
-                                       "('matrices affine in it: yes' for 2 + 0.3 sin(3p))")
 def test_report_does_not_print_a_forged_affinity_flag():
     html = _forged_report()
     row = html[html.index("matrices affine in it"):]
@@ -64,8 +62,6 @@ def test_premise_vertex_one_is_the_plant_at_p_zero():
     assert abs(-vertices[0]["A"][1, 0] - 2.0) < 1e-9 and all(-v["A"][1, 0] <= 2.3 + 1e-9 for v in vertices)
 
 
-@pytest.mark.xfail(strict=True, reason="reports labels each vertex with the stored (forgeable) "
-                                       "plant.parametric.vertex_parameters: 'Vertex 1 - p = 99' for p in [0, 1]")
 def test_report_does_not_print_forged_vertex_corners():
     html = _forged_report()
     assert "p = 99" not in html and "p = -42" not in html

@@ -259,5 +259,13 @@ def test_vertex_titles_name_their_corner_in_the_parameter_too():
 
     result = _suspension_like()
     result["plant"].update({"S": [[1.0]], "E": [[-1.0]]})
+    # the corners are the checker's (its scope.enclosure coordinates, vertices in its own order)
+    coords = result["plant"]["parametric"]["coordinates"]
+    result["certificate"] = {"checks": [
+        {"id": "scope.enclosure", "status": "pass", "evidence": {"coordinates": coords}},
+        {"id": "consistency.scope-vertices", "status": "pass", "evidence": {"same_order": True}}]}
     corners = [v["corner"] for v in _matrices.plant_section(result)["vertices"]]
     assert corners == ["1/(M) = 0.5 (M = 2)", "1/(M) = 1 (M = 1)"]
+    # without the checker's word (or with the vertices in another order) no corner is claimed
+    result["certificate"]["checks"][1]["evidence"]["same_order"] = False
+    assert [v["corner"] for v in _matrices.plant_section(result)["vertices"]] == ["", ""]
