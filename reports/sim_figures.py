@@ -279,8 +279,14 @@ def _absolute_figure(result: dict[str, Any], run: dict[str, Any], names: list[st
                             f"{names[i]} open loop (u = 0)" if i == 0 else None)
         _trace(ax, t, row, dense, names[i], color=f"C{i}")
     for j, row in enumerate(omega):
-        _trace(ax, t, row, is_dense(row), road if j == 0 else "", color="black", linewidth=0.6,
-               alpha=0.6)
+        label = road if j == 0 else None
+        if is_dense(row):  # the road's envelope as two thin lines: a fill would hide the masses
+            middle, lower, upper = envelope(t, row)
+            ax.plot(middle, upper, color="black", lw=0.7, alpha=0.7,
+                    label=None if label is None else label + ", envelope")
+            ax.plot(middle, lower, color="black", lw=0.7, alpha=0.7)
+        else:
+            _line(ax, t, row, color="black", linewidth=0.6, alpha=0.6, label=label)
     _switch_line(ax, run)
     ax.set_title(_plant_point.display_name(result, run), fontsize=9)
     ylabel = _group_label(result, range(positions.shape[0]), "absolute position")
