@@ -395,6 +395,21 @@ def command_line_section(lines: list[str], targets: list[list[Any]]) -> list[str
     return lines + [save_fig(fig, "bench_cli.png"), ""]
 
 
+def sweep_throughput_section(lines: list[str]) -> list[str]:
+    """Section 9: lmifb sweep points per second, sequential / local workers / Dask, same run."""
+    data = load("sweep")
+    if not data:
+        return lines
+    base = (data.get("sequential") or {}).get("seconds")
+    rows = [[name, d["seconds"], d["points_per_second"], (base / d["seconds"]) if base else None]
+            for name, d in data.items()]
+    lines += ["## 9. Sweep throughput (`lmifb sweep`, issue 15.3)", "",
+              "`benchmarks/test_bench_sweep.py`: 8 points of the pendulum (alpha = 1..4 x position/velocity), "
+              "each designed and certified; the three executors give identical rows (asserted). The Dask "
+              "row includes starting a 2-worker LocalCluster; each point is a fresh design (no DPP re-use).", ""]
+    return lines + table(["executor", "wall s", "points / s", "vs sequential"], rows)
+
+
 PROFILE = Path(__file__).resolve().parent / "PROFILES.md"
 NOTES = Path(__file__).resolve().parent / "NOTES.md"
 
@@ -415,6 +430,7 @@ def main() -> int:
     exact_ldl_section(body)
     command_line_section(body, targets)
     body += __import__("pdlf_examples").section(load("pdlf"))
+    sweep_throughput_section(body)
     lines += ["## Targets", ""]
     lines += table(["target", "measured", "met"],
                    [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets])
