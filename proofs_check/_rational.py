@@ -7,6 +7,7 @@ eliminated fraction-free (Bareiss), so the only growth is that of the true minor
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -121,4 +122,71 @@ def solve_consistent(G: list[list[Fraction]], b: list[Fraction]) -> list[Fractio
     y = [Fraction(0)] * ncols
     for i, c in enumerate(pivots):
         y[c] = rows[i][-1]
+    return y
+
+
+def project_onto_null_space(rows: list[list[Fraction]], z: list[Fraction]) -> list[Fraction]:
+    """Exact orthogonal projection of ``z`` onto ``{x : rows x = 0}``: ``z - R^T (R R^T)^-1 R z`` over
+    a maximal independent subset ``R`` of the rows (the others are combinations of them, so they
+    vanish too). Integer arithmetic throughout (rows scaled to integers, which changes neither the
+    null space nor the projector; Bareiss elimination of the SPD ``R R^T``); Fractions only in the
+    final back substitution."""
+    ints = []
+    for r in rows:
+        scale = math.lcm(*(x.denominator for x in r)) if r else 1
+        ints.append([int(x * scale) for x in r])
+    chosen = _independent_rows(ints)
+    if not chosen:
+        return list(z)
+    R = [ints[i] for i in chosen]
+    den = math.lcm(*(x.denominator for x in z)) if z else 1
+    zi = [int(x * den) for x in z]
+    m = len(R)
+    G = [[sum(a * b for a, b in zip(R[i], R[k], strict=True)) for k in range(m)] for i in range(m)]
+    rhs = [sum(a * b for a, b in zip(R[i], zi, strict=True)) for i in range(m)]
+    y = _solve_spd_exact(G, rhs)
+    out = []
+    for j in range(len(z)):
+        corr = sum((R[k][j] * y[k] for k in range(m) if R[k][j]), Fraction(0))
+        out.append((zi[j] - corr) / den)
+    return out
+
+
+def _independent_rows(rows: list[list[int]]) -> list[int]:
+    """Indices of a maximal linearly independent subset of integer rows (fraction-free)."""
+    chosen: list[int] = []
+    basis: list[tuple[int, list[int]]] = []          # (pivot column, reduced row)
+    for idx, r in enumerate(rows):
+        v = list(r)
+        for col, b in basis:
+            if v[col]:
+                f, p = v[col], b[col]
+                v = [p * x - f * y for x, y in zip(v, b, strict=True)]
+                g = math.gcd(*v) if any(v) else 1
+                v = [x // g for x in v] if g > 1 else v
+        nz = next((c for c, x in enumerate(v) if x), None)
+        if nz is not None:
+            basis.append((nz, v))
+            chosen.append(idx)
+    return chosen
+
+
+def _solve_spd_exact(G: list[list[int]], b: list[int]) -> list[Fraction]:
+    """``G y = b`` for a nonsingular symmetric positive definite integer ``G`` (Bareiss forward
+    elimination without pivoting -- the pivots are the leading minors, all positive -- then back
+    substitution)."""
+    m = len(G)
+    A = [list(G[i]) + [b[i]] for i in range(m)]
+    prev = 1
+    for k in range(m):
+        p = A[k][k]
+        if p <= 0:
+            raise ArithmeticError("R R^T is not positive definite: dependent rows were kept")
+        for i in range(k + 1, m):
+            A[i] = [(p * A[i][j] - A[i][k] * A[k][j]) // prev if j > k else 0 for j in range(m + 1)]
+        prev = p
+    y = [Fraction(0)] * m
+    for i in range(m - 1, -1, -1):
+        s = Fraction(A[i][m]) - sum((A[i][j] * y[j] for j in range(i + 1, m) if A[i][j]), Fraction(0))
+        y[i] = s / A[i][i]
     return y

@@ -22,8 +22,9 @@ because (16) is convex in ``t`` and symmetric under ``t -> -t``). If ``G_X = 0``
 
 Proof, in exact rational arithmetic on the stored floats (:mod:`proofs_check._rational`):
 
-1. the certificate is projected onto the subspace ``G_X = G_M = 0`` (exact least-squares correction
-   ``z - A^T (A A^T)^+ A z``);
+1. the blocks ``Z_{k,i}`` are projected onto the subspace ``G_M = 0`` (exact least-squares correction
+   ``z - A^T (A A^T)^-1 A z``), and ``Z_0`` is set to ``sum (A_i^T Y^T + Y A_i + P)``, so that
+   ``G_X = 0`` (``Z_0`` must then be PSD like the others);
 2. ``G_X`` and ``G_M`` of the corrected ``Z``'s are recomputed from the vertices and must be exactly 0;
 3. every corrected ``Z`` must be exactly PSD (``LDL^T`` with diagonal pivoting) and one must be non-zero.
 
@@ -32,13 +33,14 @@ correction of size ``1e-12`` already breaks semidefiniteness. Step 1 is then rep
 that the floating-point ``Z``'s span (``Z = U Y U^T``, ``U`` their numerical range with entries below
 small multiples of the largest snapped to nearby simple rationals, :data:`FACE_ATTEMPTS`), and step 3
 is applied to ``Y``. A certificate that passes neither
-is refused (``fail``): it does not prove infeasibility. Blocks larger than :data:`MAX_UNKNOWNS` unknowns
-in total are not attempted (``inconclusive``).
+is refused (``fail``): it does not prove infeasibility. Certificates with more than
+:data:`MAX_UNKNOWNS` unknowns, or whose attempts exceed :data:`TIME_BUDGET_S`, are ``inconclusive``.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from fractions import Fraction
 from typing import Any
 
@@ -46,11 +48,15 @@ import numpy as np
 
 from ._check import Check, Status
 from ._data import Vertex
-from ._rational import psd_exact, solve_consistent
+from ._rational import project_onto_null_space, psd_exact
 from .augment import augment
 
 SCHEMA = "lmifb/infeasibility/v1"
 MAX_UNKNOWNS = 2000
+#: the slower correction that keeps ``Z_0`` an unknown is tried up to this many unknowns
+MAX_UNKNOWNS_FULL = 64
+#: seconds after which no further correction is attempted (the check is then inconclusive)
+TIME_BUDGET_S = 20.0
 #: (eigenvalue cut relative to the largest, snapping tolerance, largest denominator) of the face attempts
 FACE_ATTEMPTS = ((1e-6, 1e-6, 1 << 20), (1e-6, 1e-4, 1 << 10), (1e-9, 1e-9, 1 << 20))
 
@@ -144,6 +150,8 @@ def _adjoint(A_list, B_list, params, Z0, blocks) -> tuple[np.ndarray, np.ndarray
     GX = -Z0
     GM = np.zeros(B_list[0].T.shape, dtype=object) * Fraction(0)
     for fam, i, Z in blocks:
+        if not any(x != 0 for x in Z.ravel()):      # (the basis columns of the correction)
+            continue
         A, B = A_list[i], B_list[i]
         if fam in ("stability", "alpha"):
             Y, P = Z, (Z * (2 * params["alpha"]) if fam == "alpha" else None)
@@ -169,26 +177,26 @@ def _to_matrix(values, size: int) -> np.ndarray:
     return Z
 
 
-def _project(A_list, B_list, params, shapes, basis_maps, start) -> list[Fraction] | None:
-    """Exact least-squares correction of the unknowns ``start`` onto ``G_X = G_M = 0``.
+def _project(A_list, B_list, params, shapes, basis_maps, start, eliminate: bool) -> list[Fraction] | None:
+    """Exact least-squares correction of the block unknowns onto ``G_M = 0``; ``G_X = 0`` is then
+    met by *defining* ``Z_0 = sum (A^T Y^T + Y A + P)`` (:func:`_attempt`), whose semidefiniteness is
+    checked like the others. (``m n`` equations instead of ``n (n+1)/2 + m n``: exact solves of the
+    full system cost minutes for ``n = 8``.)
 
-    ``basis_maps(values) -> (Z0, blocks)`` builds the exact Z's from the unknowns (linear)."""
+    With ``eliminate=False`` the correction enforces ``G_X = 0`` too, keeping ``Z_0`` an unknown (in
+    its face): slower, but it also removes noise directions of the blocks that would make the
+    defined ``Z_0`` indefinite. ``basis_maps(values) -> (Z0, blocks)`` builds the exact Z's from the
+    unknowns (linear)."""
     N = len(start)
     columns = []
     for j in range(N):
         e = [Fraction(0)] * N
         e[j] = Fraction(1)
         GX, GM = _adjoint(A_list, B_list, params, *basis_maps(e))
-        columns.append([GX[a, b] for a, b in _sym_basis(GX.shape[0])] + list(GM.ravel()))
+        columns.append(list(GM.ravel()) if eliminate else
+                       [GX[a, b] for a, b in _sym_basis(GX.shape[0])] + list(GM.ravel()))
     rows = [list(r) for r in zip(*columns, strict=True)]          # equations x unknowns
-    Az = [sum((r[j] * start[j] for j in range(N) if r[j]), Fraction(0)) for r in rows]
-    G = [[sum((ri[j] * rk[j] for j in range(N) if ri[j] and rk[j]), Fraction(0)) for rk in rows]
-         for ri in rows]
-    y = solve_consistent(G, Az)
-    if y is None:
-        return None
-    return [start[j] - sum((rows[k][j] * y[k] for k in range(len(rows)) if rows[k][j]), Fraction(0))
-            for j in range(N)]
+    return project_onto_null_space(rows, start)
 
 
 def _full_space(n, blocks):
@@ -274,7 +282,7 @@ def _verify(A_list, B_list, params, Z0, blocks, psd_parts) -> tuple[bool, str, f
     return True, "", smallest
 
 
-def _attempt(A_list, B_list, params, n, Z0f, blocks, face) -> tuple[bool, str, float]:
+def _attempt(A_list, B_list, params, n, Z0f, blocks, face, eliminate=True) -> tuple[bool, str, float]:
     if face:
         sizes, build, bases, start_fn = _face_space(n, Z0f, blocks, *face)
         start = start_fn()
@@ -282,18 +290,25 @@ def _attempt(A_list, B_list, params, n, Z0f, blocks, face) -> tuple[bool, str, f
         sizes, build = _full_space(n, blocks)
         start = [Fraction(float(Z[a, b])) for Z in [0.5 * (Z0f + Z0f.T)] +
                  [0.5 * (Z + Z.T) for _, _, Z in blocks] for a, b in _sym_basis(Z.shape[0])]
-    if sum(s * (s + 1) // 2 for s in sizes) > MAX_UNKNOWNS:
-        return False, f"more than MAX_UNKNOWNS = {MAX_UNKNOWNS} unknowns", math.nan
-    corrected = _project(A_list, B_list, params, sizes, build, start)
+    unknowns = sum(s * (s + 1) // 2 for s in sizes)
+    cap, name = (MAX_UNKNOWNS, "MAX_UNKNOWNS") if eliminate else (MAX_UNKNOWNS_FULL, "MAX_UNKNOWNS_FULL")
+    if unknowns > cap:
+        return False, f"{unknowns} unknowns, more than {name} = {cap}", math.nan
+    corrected = _project(A_list, B_list, params, sizes, build, start, eliminate)
     if corrected is None:
         return False, "the correction system is inconsistent", math.nan
     Z0, zblocks = build(corrected)
+    if eliminate:
+        zero = np.full((n, n), Fraction(0), dtype=object)
+        Z0 = _adjoint(A_list, B_list, params, zero, zblocks)[0]      # G_X = 0 by construction
     if face:
         parts, pos = [], 0
         for s in sizes:
             k = s * (s + 1) // 2
             parts.append(_to_matrix(corrected[pos:pos + k], s) if s else np.zeros((0, 0), dtype=object))
             pos += k
+        if eliminate:
+            parts[0] = Z0                            # Z0 is defined, not a face coordinate
     else:
         parts = [Z0] + [Z for _, _, Z in zblocks]
     return _verify(A_list, B_list, params, Z0, zblocks, parts)
@@ -322,18 +337,22 @@ def check_infeasibility(doc: dict[str, Any]) -> list[Check]:
         return [scope]
     n = A_list[0].shape[0]
     reasons = {}
-    for face in (None, *FACE_ATTEMPTS):
+    started = time.perf_counter()
+    for face, eliminate in [(f, e) for f in (None, *FACE_ATTEMPTS) for e in (True, False)]:
+        if time.perf_counter() - started > TIME_BUDGET_S:
+            reasons["time"] = f"stopped after TIME_BUDGET_S = {TIME_BUDGET_S:g} s (MAX_UNKNOWNS too)"
+            break
         try:
-            ok, reason, pivot = _attempt(A_list, B_list, params, n, Z0f, blocks, face)
-        except (_Malformed, np.linalg.LinAlgError) as exc:
+            ok, reason, pivot = _attempt(A_list, B_list, params, n, Z0f, blocks, face, eliminate)
+        except (_Malformed, np.linalg.LinAlgError, ArithmeticError) as exc:
             ok, reason, pivot = False, str(exc), math.nan
-        key = f"face {face[:2]}" if face else "full"
+        key = (f"face {face[:2]}" if face else "full") + ("" if eliminate else ", Z0 kept")
         if ok:
             return [scope, Check(id="infeasibility.certificate", family="infeasibility", title=title,
                                  status=Status.PASS, margin=pivot, tolerance=0.0,
                                  evidence={"method": key, "min_ldl_pivot": pivot})]
         reasons[key] = reason
-    too_big = all("MAX_UNKNOWNS" in r for r in reasons.values())
+    too_big = all("MAX_UNKNOWNS" in r for r in reasons.values()) or "time" in reasons
     return [scope, Check(id="infeasibility.certificate", family="infeasibility", title=title,
                          status=Status.INCONCLUSIVE if too_big else Status.FAIL,
                          margin=math.nan if too_big else -math.inf, tolerance=0.0,

@@ -97,14 +97,27 @@ def test_polytopic_pendulum_certificate_is_proved_with_the_sector():
     assert checks["infeasibility.certificate"].evidence["method"] == "full"
 
 
-@pytest.mark.parametrize("corruption", ["negated Z0", "negated Z_alpha", "Z_alpha on a controllable mode"])
+def test_z0_is_derived_from_the_blocks():
+    """``Z_0`` is defined by ``G_X = 0`` from the blocks: a garbage ``Z_0`` does not matter, the
+    proof (with the derived, PSD ``Z_0``) stands on the blocks alone."""
+    plant = _uncontrollable_plant()
+    region = {"alpha": 10.0}
+    cert = _alternative([plant], "state", region)
+    cert["Z0"] = (-np.array(cert["Z0"])).tolist()
+    checks = _by_id(check_infeasibility(_doc([plant], "state", region, cert)))
+    assert checks["infeasibility.certificate"].status is Status.PASS
+
+
+@pytest.mark.parametrize("corruption", ["negated Z0 and blocks", "negated Z_alpha",
+                                        "Z_alpha on a controllable mode"])
 def test_corrupted_certificate_is_refused(corruption):
     plant = _uncontrollable_plant()
     region = {"alpha": 10.0}
     bad = _alternative([plant], "state", region)
     Z = np.array(bad["blocks"][0]["Z"])
-    if corruption == "negated Z0":
+    if corruption == "negated Z0 and blocks":
         bad["Z0"] = (-np.array(bad["Z0"])).tolist()
+        bad["blocks"][0]["Z"] = (-Z).tolist()
     elif corruption == "negated Z_alpha":
         bad["blocks"][0]["Z"] = (-Z).tolist()
     else:
