@@ -32,9 +32,16 @@ _MAX_ROWS = 3
 
 
 def horizon(loops: list[dict[str, np.ndarray]]) -> float:
-    """Duration (s) of the default responses: eight time constants of the slowest vertex pole."""
-    slowest = max((float(np.max(e.real)) for e in _closed_loop.vertex_eigenvalues(loops) if e.size),
-                  default=-1.0)
+    """Duration (s) of the default responses: eight time constants of the slowest vertex pole.
+
+    A loop with a pole in the closed right half-plane is shown for three time constants of its
+    fastest pole only (long enough to see it diverge, short enough to stay finite).
+    """
+    eigs = [e for e in _closed_loop.vertex_eigenvalues(loops) if e.size]
+    slowest = max((float(np.max(e.real)) for e in eigs), default=-1.0)
+    if slowest >= 0.0:
+        fastest = max(float(np.max(np.abs(e))) for e in eigs)
+        return float(np.clip(3.0 / max(fastest, 1e-3), 0.05, 1e4))
     return float(np.clip(8.0 / max(-slowest, 1e-3), 0.05, 1e4))
 
 

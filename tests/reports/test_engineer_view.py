@@ -269,3 +269,12 @@ def test_vertex_titles_name_their_corner_in_the_parameter_too():
     # without the checker's word (or with the vertices in another order) no corner is claimed
     result["certificate"]["checks"][1]["evidence"]["same_order"] = False
     assert [v["corner"] for v in _matrices.plant_section(result)["vertices"]] == ["", ""]
+
+
+def test_default_responses_of_an_unstable_loop_stay_finite(pendulum_result):
+    result = copy.deepcopy(pendulum_result)
+    result["gain"]["K"] = [[-10.0, -10.0, 1.0]]  # positive feedback: a closed-loop pole near +18.5
+    assert max(np.linalg.eigvals(_closed_loop(result, 0)).real) > 0
+    data = _responses.responses(result)
+    assert all(np.all(np.isfinite(x)) for x in data["initial"])
+    assert reports.render_html(result).startswith("<!DOCTYPE html>")
