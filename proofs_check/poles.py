@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 
 from ._check import Check
 from ._data import Region, ResultData, Vertex
@@ -44,16 +45,43 @@ def region_margin(eigs: np.ndarray, region: Region) -> np.ndarray:
     return margin
 
 
+def balanced(Acl: np.ndarray, forming: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray | None]:
+    """``D^-1 A D`` for every loop of the stack, ``D`` a diagonal of powers of two (LAPACK's balancing
+    without permutation): a similarity, exact in floating point, so the eigenvalues are those of the
+    loop itself; an entrywise error bound ``F`` becomes ``D^-1 F D`` exactly. A change of units of the
+    plant is such a similarity, so margins and tolerances computed on balanced loops do not depend on
+    the units (issue 10.3)."""
+    out = np.empty_like(Acl)
+    fout = None if forming is None else np.empty_like(forming)
+    for k in range(Acl.shape[0]):
+        if not np.all(np.isfinite(Acl[k])):
+            out[k] = Acl[k]
+            if fout is not None and forming is not None:
+                fout[k] = forming[k]
+            continue
+        _, (s, _) = scipy.linalg.matrix_balance(Acl[k], permute=False, separate=True)
+        out[k] = Acl[k] / s[:, None] * s[None, :]
+        if fout is not None and forming is not None:
+            fout[k] = forming[k] / s[:, None] * s[None, :]
+    return out, fout
+
+
 def eig_margins(Acl: np.ndarray, region: Region, forming: np.ndarray | None = None):
-    """Eigenvalues, margins and Bauer-Fike tolerances of a stack ``(k, n, n)`` of closed loops."""
-    w, V = np.linalg.eig(Acl)
+    """Eigenvalues, margins and Bauer-Fike tolerances of a stack ``(k, n, n)`` of closed loops.
+
+    ``forming`` is an entrywise bound ``(k, n, n)`` on the distance of the true loops to ``Acl``. The
+    eigenvalues are computed on the power-of-two balanced loops (:func:`balanced`), and the tolerance
+    ``kappa_2(V) (4 n eps ||A_b||_F + ||F_b||_F)`` on them too."""
+    Ab, Fb = balanced(Acl, forming)
+    w, V = np.linalg.eig(Ab)
     with np.errstate(all="ignore"):
         kappa = np.linalg.cond(V)
     kappa = np.where(np.isfinite(kappa), kappa, np.inf)
-    n = Acl.shape[-1]
-    size = 4 * n * EPS * np.linalg.norm(Acl, axis=(1, 2))
-    if forming is not None:
-        size = size + forming
+    n = Ab.shape[-1]
+    size = 4 * n * EPS * np.linalg.norm(Ab, axis=(1, 2))
+    if Fb is not None:
+        size = size + np.linalg.norm(Fb, axis=(1, 2))
     margins = region_margin(w, region).min(axis=1)
     return w, margins, kappa * size
 
@@ -75,7 +103,7 @@ def check_poles(data: ResultData) -> list[Check]:
     if data.radii is not None:   # the scope's enclosure of the vertex plants
         rad = [augment_radius(data.feedback, r) for r in data.radii]
         forming = forming + np.stack([r.A + r.B @ np.abs(data.K) for r in rad])
-    w, margins, tols = eig_margins(Acl, data.region, np.linalg.norm(forming, axis=(1, 2)))
+    w, margins, tols = eig_margins(Acl, data.region, forming)
     return [_point_check(f"poles.v{i + 1}", "poles", f"closed-loop eigenvalues in S(alpha, r, theta) at vertex {i + 1}",
                          w[i], margins[i], tols[i], {"region": data.region.__dict__})
             for i in range(len(aug))]

@@ -105,3 +105,20 @@ def test_hinf_grid_is_inconclusive_when_a_sampled_loop_cannot_be_decided():
     assert _hinf_over([good, unstable], 2.0, "x", lambda k: {}).status is Status.FAIL
     assert _hinf_over([good], 2.0, "x", lambda k: {}).passed          # ||1/(s+1)|| = 1 < 2
     assert _hinf_over([good], 0.9, "x", lambda k: {}).status is Status.FAIL
+
+
+def test_pole_margins_do_not_depend_on_units():
+    """Issue 10.3: a change of units is a similarity; the verdict must not change with it."""
+    from proofs_check._check import classify
+
+    rng = np.random.default_rng(11)
+    V = rng.normal(size=(4, 4))
+    A = V @ np.diag([-2.0, -3.0, -4.0, -5.0]) @ np.linalg.inv(V)
+    region = Region(1.0, None, None)
+    _, m0, t0 = eig_margins(A[None], region)
+    for units in ([1e-6, 1.0, 1e3, 1.0], [3e-7, 7e5, 1.0, 1.3e-3]):
+        T = np.diag(units)
+        scaled = np.linalg.solve(T, A @ T)[None]
+        _, m1, t1 = eig_margins(scaled, region)
+        assert classify(float(m1[0]), float(t1[0])) is classify(float(m0[0]), float(t0[0])) is Status.PASS
+        assert abs(m1[0] - m0[0]) < 1e-9 and t1[0] < 1e-6
