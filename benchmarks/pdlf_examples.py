@@ -46,7 +46,8 @@ def run_example(name: str, starts: int) -> dict[str, Any]:
         wc = lmifb.analyze(design, starts=starts)
         out[certificate] = {"gamma": design.gamma, "design_s": seconds,
                             "gain_norm": float(np.linalg.norm(design.K, 2)),
-                            "analysis_s": time.perf_counter() - t0, "analysis": wc.to_json()}
+                            "analysis_s": time.perf_counter() - t0,
+                            "analysis": {k: v for k, v in wc.to_json().items() if k != "certificates"}}
     return out
 
 
