@@ -98,7 +98,5 @@ def test_premise_plain_hinf_realized_loop_is_stable(plain_hinf_result):
         assert max(mpmath.re(e) for e in mpmath.eig(M)[0]) < -15
 
 
-@pytest.mark.xfail(strict=True, reason="poles-box.realized (sampled evidence) is undecided for a huge "
-                                       "min-gamma gain and makes a proved, stable design inconclusive (exit 3)")
 def test_plain_hinf_design_is_certified(plain_hinf_result):
     assert verify(plain_hinf_result, exact=False, design=_PLAIN_DESIGN).verdict is Verdict.CERTIFIED

@@ -39,9 +39,11 @@ def test_dpp_sweep_two_alphas():
 
 
 def test_hinf_smallest():
-    recs = kernels.hinf_cases(sizes=(4,), seeds=1, chain_q=(2,), repeats=1)
-    assert len(recs) == 2
-    assert all(r["rel_diff"] < 1e-6 for r in recs)
+    import hinf_suite
+
+    result = hinf_suite.suite(sizes=(10,), per_row=1, repeats=1)
+    assert len(result["records"]) == len(hinf_suite.FAMILIES)
+    assert all(r["failure"] is None and r["rel_diff"] < 1e-6 for r in result["records"])
 
 
 def test_grid_and_exact_smallest():

@@ -122,7 +122,7 @@ def test_issue_11_suspension_alpha_12_is_not_certified(tmp_path):
     assert check["evidence"]["peak"] > 1e4 and "NOT PROVED" in check["title"]
     assert not any(c["id"] == "limits.u1.proof" for c in payload["checks"])   # no set: nothing claimed
     text = run_cli([path, "--out", tmp_path / "out2", "--no-pdf", "--no-html"]).out
-    assert "input limit |u1| <= 39.2: not proved (no initial-state set stated" in text
+    assert "input limit |u1| <= 39.2 N: not proved (no initial-state set stated" in text
     assert "EXCEEDS u_max" in text
 
 
