@@ -19,8 +19,26 @@ PBH_THRESHOLD = 1e-10
 DET_THRESHOLD = 1e-12
 
 
+def balanced_pair(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(D^-1 A D, D^-1 B E)`` with diagonal powers of two ``D`` (states) and ``E`` (inputs) from
+    LAPACK's balancing of ``[[A, B], [0, 0]]``: a change of units of the states and of the inputs,
+    exact in floating point, which changes neither controllability nor det(A) != 0 but removes the
+    units from the margins (a plant in micrometres is as controllable as in metres)."""
+    import scipy.linalg
+
+    n, m = B.shape
+    M = np.block([[A, B], [np.zeros((m, n)), np.zeros((m, m))]])
+    if not np.all(np.isfinite(M)):
+        return A, B
+    _, (s, _) = scipy.linalg.matrix_balance(M, permute=False, separate=True)
+    d, e = s[:n], s[n:]
+    return A / d[:, None] * d[None, :], B / d[:, None] * e[None, :]
+
+
 def pbh_margin(A: np.ndarray, B: np.ndarray) -> float:
-    """``min_lambda sigma_min([A - lambda I, B]) / ||[A B]||_2`` over the eigenvalues of ``A``."""
+    """``min_lambda sigma_min([A - lambda I, B]) / ||[A B]||_2`` over the eigenvalues of ``A``, on the
+    power-of-two balanced pair (:func:`balanced_pair`), so the margin does not depend on units."""
+    A, B = balanced_pair(A, B)
     n = A.shape[0]
     scale = max(np.linalg.norm(np.hstack([A, B]), 2), np.finfo(float).tiny)
     worst = np.inf
@@ -43,7 +61,7 @@ def check_preconditions(plant: PolytopicPlant, feedback: Feedback) -> dict[str, 
                 f"sigma_min([A - lambda I, B])/||[A B]|| = {margin:.3g} <= {PBH_THRESHOLD:g}; "
                 f"the paper's Theorems 3 and 4 assume (A, B) controllable")
         if feedback is Feedback.VELOCITY:
-            s = np.linalg.svd(v.A, compute_uv=False)
+            s = np.linalg.svd(balanced_pair(v.A, v.B)[0], compute_uv=False)
             rel = float(s[-1] / max(s[0], np.finfo(float).tiny))
             margins["det"].append(rel)
             if rel <= DET_THRESHOLD:
