@@ -57,7 +57,9 @@ def adjoint_terms(family: str, Z: Any, n: int, region: Region) -> tuple[Any, Any
         return Z, (2.0 * float(region.alpha or 0.0)) * Z if family == "alpha" else 0 * Z
     Z11, Z12, Z22 = Z[:n, :n], Z[:n, n:], Z[n:, n:]
     if family == "radius":
+        assert region.radius is not None          # the family is only listed when the region has it
         return Z12.T, -float(region.radius) * (Z11 + Z22)
+    assert region.theta_deg is not None
     theta = np.deg2rad(float(region.theta_deg))
     return np.sin(theta) * (Z11 + Z22) + np.cos(theta) * (Z12.T - Z12), 0 * Z11
 
@@ -115,7 +117,9 @@ def find_certificate(vertices: tuple[PlantVertex, ...], families: list[str] | tu
     out_blocks = []
     for f, i, Z in blocks:
         w = np.tile(inv, _block_size(f, n) // n)
-        out_blocks.append({"family": f, "vertex": i + 1, "Z": _sym(Z.value * np.outer(w, w)).tolist()})
+        Zv = Z.value
+        assert Zv is not None                     # an optimal solve sets every variable
+        out_blocks.append({"family": f, "vertex": i + 1, "Z": _sym(Zv * np.outer(w, w)).tolist()})
     return {"schema": SCHEMA, "families": fams, "vertices": list(range(1, len(vertices) + 1)),
             "Z0": _sym(Z0.value * np.outer(inv, inv)).tolist(), "blocks": out_blocks,
             "solver": solver, "coordinates": "original (mapped back from power-of-two balanced)"}

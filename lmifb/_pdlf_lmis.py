@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy.linalg import matrix_balance, solve_continuous_lyapunov
@@ -46,7 +46,7 @@ def balancing(loops: list[Loop], output: bool = False) -> np.ndarray:
 
     It only conditions the solver's problem (the certificate is stored unscaled and checked as stored);
     when ``P_0`` is not positive definite the power-of-two diagonal balancing of ``|A|`` is used."""
-    A = sum(L[0] for L in loops) / len(loops)
+    A = cast(np.ndarray, sum(L[0] for L in loops) / len(loops))
     n = A.shape[0]
     Q = np.eye(n)
     if output and loops[0][2].size:
@@ -89,6 +89,7 @@ def _region_problem(cp, loops: list[Loop], family: str, param: float, kind: str)
             MPA = cp.kron(M, P) @ IA
             E = cp.kron(L, P) + MPA + MPA.T
         else:
+            assert G is not None                  # F and G are created together
             top = cp.kron(L, P) + F @ IA + (F @ IA).T
             off = cp.kron(M, P) - F + IA.T @ G.T
             E = cp.bmat([[top, off], [off.T, -G - G.T]])
@@ -111,6 +112,7 @@ def _hinf_problem(cp, loops: list[Loop], kind: str):
             E = cp.bmat([[P @ A + A.T @ P, P @ B, C.T], [B.T @ P, -mu * np.eye(p), D.T],
                          [C, D, -np.eye(ny)]])
         else:
+            assert G is not None and J is not None    # F, G and J are created together
             r12, r13 = P - F + A.T @ G.T, F @ B + A.T @ J.T
             r23, r33 = G @ B - J.T, -mu * np.eye(p) + J @ B + B.T @ J.T
             E = cp.bmat([[F @ A + A.T @ F.T, r12, r13, C.T], [r12.T, -G - G.T, r23, np.zeros((n, ny))],

@@ -20,7 +20,7 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import scipy.linalg
@@ -38,7 +38,7 @@ def state_scaling(vertices: tuple[PlantVertex, ...]) -> np.ndarray:
     n = vertices[0].A.shape[0]
     acc = np.zeros((n, n))
     for v in vertices:
-        a = max(np.linalg.norm(v.A, 2), 1e-300)
+        a = max(float(np.linalg.norm(v.A, 2)), 1e-300)
         acc += np.abs(v.A)
         for F in (v.B, v.H):
             if F.size and np.any(F):
@@ -63,7 +63,7 @@ def riccati_scaling(vertices: tuple[PlantVertex, ...]) -> np.ndarray | None:
     v = vertices[0]
     n = v.A.shape[0]
     C = v.C if v.C.size else np.zeros((0, n))
-    Q = C.T @ C / max(np.linalg.norm(C, 2) ** 2, 1e-300) + 1e-3 * np.eye(n)
+    Q = C.T @ C / max(float(np.linalg.norm(C, 2)) ** 2, 1e-300) + 1e-3 * np.eye(n)
     try:
         P = scipy.linalg.solve_continuous_are(v.A, v.B, Q, np.eye(v.B.shape[1]))
         X = np.linalg.inv(0.5 * (P + P.T))
@@ -88,8 +88,8 @@ def riccati_transform(vertices: tuple[PlantVertex, ...], alpha: float) -> np.nda
     the solver starts from a well-centred point instead. ``None`` if the Riccati equation fails."""
     t = state_scaling(vertices)
     scaled = [scale_vertex(v, t) for v in vertices]
-    A = sum(v.A for v in scaled) / len(scaled)
-    B = sum(v.B for v in scaled) / len(scaled)
+    A = cast(np.ndarray, sum(v.A for v in scaled) / len(scaled))
+    B = cast(np.ndarray, sum(v.B for v in scaled) / len(scaled))
     n = A.shape[0]
     norm_a = max(float(np.linalg.norm(A, 2)), 1e-300)
     shift = float(alpha or 0.0) + 1e-3 * norm_a
@@ -322,6 +322,7 @@ class LmiProblem:
         keep = {v: v.value.copy() if isinstance(v.value, np.ndarray) else v.value
                 for v in self.problem.variables()}
         self.cap.value = max(float(value), 0.0) * (1 + backoff) + 1e-12
+        assert self.X.value is not None                   # only called after an optimal phase 1
         self.x_cap.value = 10.0 * float(np.linalg.eigvalsh(self.X.value)[-1])
         centre = self._centre_problem(cp)
         try:
@@ -358,7 +359,7 @@ class LmiProblem:
             K = None
         X = 0.5 * (X + X.T) / self.g ** 2
         M = M / self.g ** 2
-        mu = None if self.mu is None else float(self.mu.value) * self.g ** 2
+        mu = None if self.mu is None else float(cast(np.ndarray, self.mu.value)) * self.g ** 2
         if value is not None and self.objective is Objective.HINF:
             value = float(value) * self.g ** 2
         return RawSolution(status, X, M, mu, None if value is None else float(value), solve_time,

@@ -86,6 +86,7 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     else:
         raw = problem.solve(spec.region, name, timeout)
     _raise_for_status(raw, spec, design_vertices, families, name, getattr(problem, "t", None))
+    assert raw.X is not None and raw.M is not None     # _raise_for_status returned: optimal with X, M
     worst = _self_check(design_vertices, families, spec.region, raw)
     K = raw.K if raw.K is not None else np.linalg.solve(raw.X, raw.M.T).T   # K = M X^-1
     # the gain that is implemented must satisfy the LMIs itself (M' = K X), not only (X, M)
@@ -257,6 +258,7 @@ def lmi_matrices(v: PlantVertex, families: list[str] | tuple[str, ...], region: 
     if "radius" in families:
         out["radius"] = np.block(radius_blocks(v.A, v.B, X, M, region.radius))
     if "theta" in families:
+        assert region.theta_deg is not None        # the family is only listed when the region has it
         t = np.deg2rad(region.theta_deg)
         out["theta"] = np.block(theta_blocks(v.A, v.B, X, M, np.sin(t), np.cos(t)))
     return out
@@ -275,6 +277,7 @@ def _self_check(vertices: tuple[PlantVertex, ...], families: list[str], region: 
                 raw: RawSolution, what: str = "") -> float:
     """Largest relative eigenvalue over all (Jacobi-scaled) LMIs; raise SolverError if any LMI is not
     negative definite. The solver's 'optimal' is a claim; this is the first check of it."""
+    assert raw.X is not None and raw.M is not None     # only called on an optimal solution
     worst = -np.inf
     lam_x = np.linalg.eigvalsh(raw.X)
     if lam_x[0] <= 0:

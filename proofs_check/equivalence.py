@@ -119,6 +119,7 @@ def expected_controller(data: ResultData) -> dict[str, np.ndarray]:
     if data.feedback == "state":
         return {"Ac": np.zeros((0, 0)), "Bc": np.zeros((0, data.n)), "Cc": np.zeros((m, 0)),
                 "Dc": -data.K}
+    assert K3 is not None  # gain_blocks returns None only for state feedback
     if data.feedback == "position":
         L = np.linalg.solve(S.T, K2.T).T  # L = K2 S^-1
         Bc, Dc, Cc = -K1 + K3 @ L, -L, np.eye(m)  # Eqs. (31)-(34)
@@ -222,6 +223,7 @@ def _factor_scales(data: ResultData) -> dict[str, float]:
     S, E = np.abs(data.S), np.abs(data.E)
     if data.feedback == "state":
         return {"Ac": 0.0, "Bc": 0.0, "Cc": 0.0, "Dc": _norm(np.abs(data.K))}
+    assert K1 is not None and K2 is not None and K3 is not None  # None only for state feedback
     if data.feedback == "position":
         L = np.abs(np.linalg.solve(data.S.T, gain_blocks(data)[1].T).T)
         out = {"Ac": _norm(K3), "Cc": 1.0, "Bc": _norm(K1 + K3 @ L), "Dc": _norm(L)}
@@ -271,10 +273,10 @@ def _similarity_threshold(data: ResultData, v: Vertex, T: np.ndarray, d: tuple, 
 
 def _similarity_check(i: int, T: np.ndarray, d: tuple, r: tuple, threshold: float) -> Check:
     nT = float(np.linalg.norm(T))
-    gaps = {"A": _rel(T @ d[0], r[0] @ T, nT * (np.linalg.norm(d[0]) + np.linalg.norm(r[0])) + 1e-300),
-            "H": _rel(T @ d[1], r[1], nT * np.linalg.norm(d[1]) + np.linalg.norm(r[1]) + 1e-300),
-            "C": _rel(d[2], r[2] @ T, np.linalg.norm(d[2]) + nT * np.linalg.norm(r[2]) + 1e-300),
-            "G": _rel(d[3], r[3], np.linalg.norm(d[3]) + 1e-300)}
+    gaps = {"A": _rel(T @ d[0], r[0] @ T, float(nT * (np.linalg.norm(d[0]) + np.linalg.norm(r[0])) + 1e-300)),
+            "H": _rel(T @ d[1], r[1], float(nT * np.linalg.norm(d[1]) + np.linalg.norm(r[1]) + 1e-300)),
+            "C": _rel(d[2], r[2] @ T, float(np.linalg.norm(d[2]) + nT * np.linalg.norm(r[2]) + 1e-300)),
+            "G": _rel(d[3], r[3], float(np.linalg.norm(d[3]) + 1e-300))}
     return _gap_check(f"equivalence.similarity.v{i}", f"vertex {i}: T A_d = A_r T, T H_d = H_r, "
                       "C_d = C_r T, G_d = G_r", max(gaps.values()), threshold, {"per_matrix": gaps})
 

@@ -62,7 +62,7 @@ def _rel_min_eig(L, R) -> float:
 
 
 def _rel_identity(L, R) -> float:
-    scale = max(np.linalg.norm(L, 2), np.linalg.norm(R, 2), 1e-300)
+    scale = max(float(np.linalg.norm(L, 2)), float(np.linalg.norm(R, 2)), 1e-300)
     return -float(np.linalg.norm(L - R, 2) / scale)
 
 
