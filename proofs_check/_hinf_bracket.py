@@ -1,0 +1,123 @@
+"""Part of :mod:`proofs_check.hinf`: the certified bracket of the norm (the level-set iteration).
+
+Equation numbers refer to the paper in ``../shared/paper/`` ("Implementations of Full State Feedback
+Robust Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._hinf_evaluator import _Evaluator
+from ._hinf_hamiltonian import _crossing_frequencies, _hamiltonian
+from ._hinf_modal import _as_system, _balance, _Modal, _stability_of
+from ._hinf_peaks import _best_local_maximum, _first_level, _polished_bound, _search_scale
+
+_MAX_ITERATIONS = 30
+
+
+@dataclass(frozen=True)
+class HinfNorm:
+    """H-infinity norm of an LTI system.
+
+    ``value`` is a guaranteed LOWER bound of the true norm: :math:`\\bar\\sigma(G(j\\omega))` at the
+    frequency ``frequency``, less its floating-point evaluation error bound. For :func:`hinf_norm`
+    with ``stability == "stable"`` the true norm lies in ``[value, (1 + rtol) value]``, where ``rtol``
+    is the requested tolerance unless floating point cannot resolve it (then the larger, achieved
+    one). ``stability`` is ``"stable"``, ``"unstable"`` (proved; ``value = inf``) or ``"undecided"``
+    (``value`` is still a lower bound of the norm, ``rtol = inf``); ``stable`` is ``stability ==
+    "stable"``.
+    """
+
+    value: float
+    frequency: float
+    stable: bool
+    rtol: float
+    iterations: int
+    method: str
+    stability: str = "stable"
+
+
+def _between_doubles(ev: _Evaluator, w: float) -> float:
+    """Relative rise of a resonance peak of half-width ``d`` (the distance to the nearest pole)
+    within four floating-point spacings of ``w``: at most :math:`(4\\,\\mathrm{ulp}(w) / d)^2`."""
+    if not math.isfinite(w) or ev.n == 0:
+        return 0.0
+    d = float(np.abs(1j * w - ev.lam).min())
+    return float((4.0 * np.spacing(w) / d) ** 2) if d > 0 else math.inf
+
+
+def _achieved(gamma: float, low: float, rtol: float) -> float:
+    return rtol if gamma <= (1.0 + rtol) * low else gamma / low - 1.0
+
+
+def _hinf_stable(ev: _Evaluator, rtol: float, hint: float = math.nan, first_level=_first_level):
+    """The certified iteration; returns (value, frequency, achieved rtol, iterations, method)."""
+    low, s, w, rel = first_level(ev, 0.2 * rtol, hint)
+    if low <= 0.0:
+        return 0.0, w, rtol, 0, "trivial"
+    for it in range(1, _MAX_ITERATIONS + 1):
+        # The level must clear the computed peak by its own error bound, else the peak itself crosses.
+        # Between two doubles near w the peak can rise by about (spacing / half-width)^2 above s.
+        gamma = max((1.0 + rtol) * low, s * (1.0 + rel) * (1.0 + _between_doubles(ev, w))
+                    * (1.0 + 0.5 * rtol))
+        cand = _crossing_frequencies(_hamiltonian(ev.A, ev.B, ev.C, ev.D, gamma))
+        if cand.size == 0:
+            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        cand = np.concatenate([[0.0], np.sort(cand)])
+        mids = 0.5 * (cand[:-1] + cand[1:])
+        # The classical proof: sigma_max below the level at every midpoint. The modal form screens
+        # them; the few it cannot place clearly below (the one between the peak's own pair) are
+        # evaluated directly, with their error bound.
+        tol_m = max(1e-6, 10.0 * ev.modal_error)
+        near = mids[ev.f_values(mids) > gamma**2 * (1.0 - tol_m)] if mids.size else mids
+        if near.size <= 3 and math.isfinite(w) and np.all(
+                np.abs(cand[1:] - w) <= 0.5 * _search_scale(ev, np.array([w]))):
+            if not any(sm * (1.0 + rm) > gamma for sm, rm in
+                       (ev._accurate_one(float(m), 0.2 * rtol) for m in near)):
+                # ... and the only candidates are the pair that the peak at w (a local maximum of
+                # the direct evaluation) puts next to the axis: no interval exceeds the level.
+                return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        w2, _ = _best_local_maximum(ev, np.concatenate([cand, mids]))
+        if math.isfinite(w) and abs(w2 - w) <= 1e-9 * max(w, 1e-300):
+            # Newton from every candidate and midpoint climbed back to the peak already evaluated,
+            # which is below the level: no interval where sigma_max > gamma (Notes of hinf_norm).
+            return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+        low2, s2, rel2, w2 = _polished_bound(ev, w2, 0.2 * rtol)
+        if s2 > gamma:                       # sigma_max above the level: raise it and repeat
+            low, s, w, rel = low2, s2, w2, rel2
+            continue
+        if low2 > low:                       # a better value below the proved level
+            low, w = low2, w2
+        return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
+    return low, w, math.inf, _MAX_ITERATIONS, "hamiltonian-capped"
+
+
+def _prepare(A, B, C, D):
+    A, B, C, D = _as_system(A, B, C, D)
+    As, Bs, Cs = _balance(A, B, C)
+    modal = _Modal(As) if As.shape[0] else None
+    return As, Bs, Cs, D, modal
+
+
+def _hinf_norm(A, B, C, D, rtol: float, hint: float = math.nan, first_level=_first_level
+               ) -> HinfNorm:
+    """:func:`proofs_check.hinf.hinf_norm` (its Notes say what is guaranteed); ``hint`` is one more
+    Newton start for the first level, ``first_level`` the function that computes it."""
+    As, Bs, Cs, D, modal = _prepare(A, B, C, D)
+    if As.shape[0] == 0 or Bs.shape[1] == 0 or Cs.shape[0] == 0:
+        value = float(np.linalg.norm(D, 2)) if D.size else 0.0
+        return HinfNorm(value, math.inf if value else 0.0, True, rtol, 0,
+                        "trivial" if As.shape[0] == 0 else "empty", "stable")
+    verdict = _stability_of(As, modal)
+    if verdict == "unstable":
+        return HinfNorm(math.inf, math.nan, False, rtol, 0, "unstable", verdict)
+    ev = _Evaluator(As, Bs, Cs, D, modal)
+    if verdict == "undecided":
+        low, _, w, _ = first_level(ev)
+        return HinfNorm(low, w, False, math.inf, 0, "undecided-stability", verdict)
+    value, w, achieved, it, method = _hinf_stable(ev, rtol, hint, first_level)
+    return HinfNorm(value, w, True, achieved, it, method, verdict)

@@ -1,0 +1,112 @@
+"""Part of :mod:`proofs_check.hinf`: local maxima of :math:`\\bar\\sigma` and certified lower bounds.
+
+Equation numbers refer to the paper in ``../shared/paper/`` ("Implementations of Full State Feedback
+Robust Control Designs for Mechanical Systems Using Only Positions or Velocities Output Feedback").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._hinf_evaluator import _Evaluator
+from ._hinf_modal import EPS
+
+_NEWTON_STEPS = 24
+_NEWTON_STARTS = 4       # first level: Newton from the 4 best of 0 and the modal frequencies
+
+
+def _newton_step(f, f1, f2, scale):
+    """Newton step on f (a gradient step of length ``scale`` where f is not concave); 0 where the
+    predicted gain f1^2 / (2 |f2|) is below 1e-13 f (the value is then settled; the location is
+    refined by the direct evaluation of :func:`_polished_bound`)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = np.where(f2 < 0, -f1 / f2, np.sign(f1) * scale)
+        settled = (f2 < 0) & (f1 * f1 <= -2e-13 * f * f2)
+    step = np.where(settled | ~np.isfinite(step), 0.0, step)
+    return np.minimum(np.maximum(step, -scale), scale)
+
+
+def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
+    r"""Local maxima of :math:`\bar\sigma^2` from the starts ``w0``: Newton steps (gradient steps of
+    length ``scale`` where the function is not concave), a step that does not increase the value is
+    cut by 4 and retried; returns the best frequency seen from each start and its (search) value."""
+    f, f1, f2 = ev.f_derivatives(w0)
+    w, best_f = w0.copy(), np.where(np.isfinite(f), f, -np.inf)
+    step = _newton_step(f, f1, f2, scale)
+    active = np.flatnonzero(np.abs(step) > 1e-10 * scale)
+    cuts = np.zeros(w0.size, int)
+    for _ in range(_NEWTON_STEPS):
+        if active.size == 0:
+            break
+        wn = np.maximum(w[active] + step[active], 0.0)
+        fn, f1n, f2n = ev.f_derivatives(wn)
+        up = np.isfinite(fn) & (fn > best_f[active])
+        acc, rej = active[up], active[~up]
+        w[acc], best_f[acc], cuts[acc] = wn[up], fn[up], 0
+        step[acc] = _newton_step(fn[up], f1n[up], f2n[up], scale[acc])
+        step[rej] *= 0.25
+        cuts[rej] += 1
+        active = active[(np.abs(step[active]) > 1e-10 * scale[active]) & (cuts[active] < 4)]
+    return w, best_f
+
+
+def _search_scale(ev: _Evaluator, w: np.ndarray) -> np.ndarray:
+    """Newton step cap at ``w``: the distance to the nearest pole (the width of a resonance there)."""
+    d = np.abs(1j * w[:, None] - ev.lam[None, :]).min(axis=1)
+    return np.maximum(d, 1e-12 * np.maximum(w, 1.0))
+
+
+def _best_local_maximum(ev: _Evaluator, starts: np.ndarray):
+    """Newton from ``starts``; returns the frequency of the best local maximum and its search value."""
+    starts = np.unique(starts)
+    w, f = _newton_peaks(ev, starts, _search_scale(ev, starts))
+    j = int(np.argmax(np.where(np.isfinite(f), f, -np.inf)))
+    return float(w[j]), float(f[j])
+
+
+def _polished_bound(ev: _Evaluator, w: float, want: float):
+    """:func:`_lower_bound` after up to two Newton steps on sigma_max^2 with derivatives from the
+    direct LU of each evaluation, so that the frequency is the local maximum to the resolution of
+    the direct evaluation (the modal form that located it may be some ulps off on a sharp peak).
+    Returns (lower bound, sigma_max, relative error bound, frequency)."""
+    if not math.isfinite(w) or ev.n == 0:
+        return (*_lower_bound(ev, w, want), w)
+    scale = float(_search_scale(ev, np.array([w]))[0])
+    best = (-math.inf, math.nan, math.inf, w)
+    for attempt in range(3):
+        s, rel = ev._accurate_one(w, want, newton=attempt < 2)
+        low = s * (1.0 - rel) if math.isfinite(s) and rel < 1.0 else 0.0
+        if low > best[0]:
+            best = (low, s, rel, w)
+        step = ev.last_step if attempt < 2 else math.nan
+        if not math.isfinite(step) or abs(step) < 0.5 * np.spacing(w):
+            break
+        w = max(w + max(-scale, min(scale, step)), 0.0)
+    return best
+
+
+def _lower_bound(ev: _Evaluator, w: float, want: float = 0.0):
+    """(guaranteed lower bound, computed sigma_max, relative error bound) at ``w``; the exact
+    residuals are used when the ``longdouble`` bound exceeds ``want``."""
+    s, rel = ev._accurate_one(w, want) if math.isfinite(w) else (ev.sigma_d, 10 * EPS)
+    low = s * (1.0 - rel) if math.isfinite(s) and rel < 1.0 else 0.0
+    return low, s, rel
+
+
+def _first_level(ev: _Evaluator, want: float = 0.0, hint: float = math.nan):
+    r"""Best of :math:`\bar\sigma(D)` (infinity) and the peak found by Newton from 0 and every
+    modal frequency :math:`\mathrm{Im}\,\lambda_i \ge 0`, :math:`|\lambda_i|` (real poles)."""
+    lam = ev.lam
+    starts = np.concatenate([[0.0], lam.imag[lam.imag > 0], np.abs(lam.real[lam.imag == 0])])
+    if starts.size > _NEWTON_STARTS:    # Newton from the most promising only (the level test checks)
+        f = ev.f_values(starts)
+        starts = starts[np.argsort(np.where(np.isfinite(f), f, -np.inf))[::-1][:_NEWTON_STARTS]]
+    if math.isfinite(hint):
+        starts = np.append(starts, hint)
+    low, s, rel, w = _polished_bound(ev, _best_local_maximum(ev, starts)[0], want)
+    d_low = ev.sigma_d * (1.0 - 10 * EPS)
+    if d_low >= low:
+        return d_low, ev.sigma_d, math.inf, 10 * EPS
+    return low, s, w, rel
