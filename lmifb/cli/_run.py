@@ -21,6 +21,7 @@ from lmifb.design_file import load_design, read_json_file, schema
 from lmifb.errors import DesignFileError, InfeasibleError, LmifbError
 from lmifb.pipeline import design as design_or_audit
 
+from . import _infeasible
 from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, infeasible_message, outcome_of
 from ._outputs import MANIFEST, write_file_atomically, write_output_folder
@@ -214,6 +215,8 @@ def run_verify(args: Any) -> int:
         with progress.stage("designing"):
             spec, design = load_and_design(source, args.solver, args.timeout)
     except _DESIGN_FAILURES as exc:
+        if _infeasible.infeasible_like(exc):
+            return _write_infeasible(args, exc, source, reports=True)
         return _design_failed(args, exc, source)
     doc = design.to_json()
     doc["created"] = _now()
@@ -227,6 +230,15 @@ def run_verify(args: Any) -> int:
     with progress.stage("certifying with proofs_check (LMIs, grids, exact H-inf norms)"):
         doc["certificate"] = certify(split_traces(doc)[0], _design_document(source))
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name), progress)
+
+
+def _write_infeasible(args: Any, exc: BaseException, source: str, reports: bool) -> int:
+    """An infeasible design still gets its output folder: results.json with the diagnosis and the
+    certificate, and (``reports``) its report; :mod:`lmifb.cli._infeasible`."""
+    _log(_failure_message(exc, source, getattr(args, "timeout", None)))
+    spec = load_design(source)
+    out = Path(args.out) if getattr(args, "out", None) else _default_out(spec.name)
+    return _infeasible.write_infeasible(args, exc, spec, out, reports)
 
 
 def _design_document(source: Any) -> dict[str, Any] | None:
@@ -277,6 +289,8 @@ def run_design(args: Any) -> int:
     try:
         spec, design = load_and_design(args.design, args.solver, args.timeout)
     except _DESIGN_FAILURES as exc:
+        if _infeasible.infeasible_like(exc):
+            return _write_infeasible(args, exc, args.design, reports=False)
         return _design_failed(args, exc, args.design)
     out = Path(args.out) if args.out else _default_out(spec.name)
     try:
@@ -303,6 +317,8 @@ def run_reverify(args: Any) -> int:
 
     try:
         doc = _read_results(args.results)
+        if _infeasible.is_infeasible_document(doc):
+            return _infeasible.reverify(args, doc)
         design = read_json_file(args.design) if getattr(args, "design", None) else None
         cert = proofs_check.verify(doc, design=design).to_json()
     except DesignFileError as exc:
@@ -324,6 +340,8 @@ def run_report(args: Any) -> int:
         doc = _read_results(args.results)
     except DesignFileError as exc:
         return _input_error(exc, args.results)
+    if _infeasible.is_infeasible_document(doc):
+        return _report_infeasible(args, doc)
     import proofs_check
 
     try:
@@ -350,6 +368,25 @@ def run_report(args: Any) -> int:
         with Progress.for_args(args).stage("rendering the report"):
             rendered = reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf)
             write_reports(out, rendered)
+    except OSError as exc:
+        _log(f"{out}: cannot write report: {exc.strerror or exc}")
+        return exit_code(Outcome.WRITE_FAILED)
+    print(f"{doc.get('name', '?')}: report written to {out}/")
+    return 0
+
+
+def _report_infeasible(args: Any, doc: dict[str, Any]) -> int:
+    """``lmifb report`` on the results of an infeasible design (:mod:`lmifb.cli._infeasible`)."""
+    import proofs_check
+
+    out = Path(args.out) if args.out else Path(args.results).parent
+    try:
+        rendered = _infeasible.report(args, doc)
+    except proofs_check.ResultFormatError as exc:
+        _log(f"{args.results}: {exc}")
+        return exit_code(Outcome.BAD_INPUT)
+    try:
+        write_reports(out, rendered)
     except OSError as exc:
         _log(f"{out}: cannot write report: {exc.strerror or exc}")
         return exit_code(Outcome.WRITE_FAILED)

@@ -43,7 +43,8 @@ def test_infeasible_region_exits_1(tmp_path):
     res = run_cli([design, "--out", tmp_path / "out", *FAST])
     assert res.code == 1
     assert "infeasible" in res.err and "Theorems 1-2" in res.err
-    assert not (tmp_path / "out").exists()
+    # an infeasible design is still written, with its diagnosis (test_infeasible_outputs.py)
+    assert '"kind": "infeasible"' in (tmp_path / "out" / "results.json").read_text()
 
 
 def test_bad_input_exits_2(tmp_path):

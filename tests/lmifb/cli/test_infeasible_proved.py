@@ -7,6 +7,7 @@ masses) and has no common Lyapunov matrix for alpha = 10 < |s| < r = 10.5 (LMIs 
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 import pytest
@@ -24,7 +25,8 @@ def test_proved_infeasibility_exits_1(tmp_path):
     res = run_cli([design, "--out", tmp_path / "out", *FAST])
     assert res.code == 1, res.err
     assert "infeasible (proved: dual certificate verified)" in res.err
-    assert not (tmp_path / "out").exists()
+    # the folder is still written: results.json with the diagnosis (tests/lmifb/cli/test_infeasible_outputs.py)
+    assert json.loads((tmp_path / "out" / "results.json").read_text())["status"] == "proved"
 
 
 def _corrupting(find):
