@@ -130,8 +130,13 @@ def bracket_rows(doc: dict[str, Any]) -> list[dict[str, str]]:
 def _bracket_advice(b: dict[str, Any]) -> str:
     name = _PARAM.get(b["parameter"], b["parameter"])
     ok, bad = b.get("feasible_value"), b.get("infeasible_value")
+    if ok is None and b["parameter"] == "alpha" and bad == 0:
+        return ("even alpha = 0 (plain stability) is infeasible with the other constraints kept: "
+                "relaxing alpha does not help; relax the others")
+    if ok is None and b["parameter"] == "radius" and b.get("steps") == 0:
+        return "without the disk the problem is still infeasible: no r helps; relax the others"
     if ok is None:
-        return (f"no feasible {name} was found with the other constraints kept: relax the others")
+        return f"no feasible {name} was found with the other constraints kept: relax the others"
     if b["parameter"] == "alpha":
         tail = "" if bad is None else f" (infeasible at {bad:.6g})"
         return f"largest feasible alpha in [{ok:.6g}, {_value(b, 'infeasible')}]; relax alpha to ≤ {ok:.6g}{tail}"
@@ -148,9 +153,17 @@ def advice(doc: dict[str, Any]) -> list[str]:
     out = []
     for p in bad:
         out.append(f"{describe(p, nv)} is infeasible ({_finding(p, _checks(doc))[0]})")
+    full: dict[str, Any] = next((p for p in probes if p.get("kind") == "full"), {})
+    if full.get("finding") == "feasible":
+        out.append("the design problem solved in this diagnosis (one solve in balanced coordinates): the "
+                   "failure looks numerical; try another solver (--solver) or scaling")
     alone = [p for p in probes if p.get("kind") == "alone" and len(p.get("vertices") or []) == nv]
     if alone and all(p.get("finding") == "feasible" for p in alone):
         out.append("each constraint alone is feasible at all vertices: it is their combination that is infeasible")
+    per_vertex = [p for p in probes if str(p.get("id", "")).startswith("vertex:")]
+    if per_vertex and full.get("finding") != "feasible" and all(p.get("finding") == "feasible" for p in per_vertex):
+        out.append("each vertex alone is feasible: no common Lyapunov matrix exists over the vertices "
+                   "(the uncertainty is too wide for these constraints; narrow it, or relax them)")
     out += [_bracket_advice(b) for b in diag.get("brackets") or []]
     if not diag.get("complete", True):
         out.append(f"the diagnosis stopped at its time budget ({diag.get('time_s', 0):.1f} s); some probes are missing")

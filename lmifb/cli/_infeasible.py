@@ -20,6 +20,7 @@ from lmifb.errors import InfeasibleError, SolverError
 
 from ._outcomes import Outcome, exit_code
 from ._outputs import write_output_folder
+from ._progress import Progress
 
 SCHEMA = "lmifb/infeasible/v1"
 _INFEASIBLE_STATUS = {"infeasible", "infeasible_inaccurate"}
@@ -80,14 +81,18 @@ def summary(doc: dict[str, Any], out: Path | None) -> str:
     return "\n".join(lines)
 
 
-def write_infeasible(args: Any, exc: BaseException, spec: Any, out: Path, reports: bool) -> int:
+def write_infeasible(args: Any, exc: BaseException, spec: Any, out: Path, reports: bool,
+                     progress: Progress | None = None) -> int:
     """Diagnose, certify, render and write the folder of an infeasible design; the exit code."""
     from lmifb.diagnosis import BUDGET_S, diagnose_infeasibility
 
     timeout = getattr(args, "timeout", None)
     budget = min(BUDGET_S, float(timeout)) if timeout else BUDGET_S
-    diagnosis = diagnose_infeasibility(spec, solver=getattr(args, "solver", None), budget_s=budget)
-    doc = certify_infeasible(infeasible_document(spec, exc, diagnosis))
+    progress = progress or Progress(enabled=False)
+    with progress.stage("diagnosing the infeasibility (each LMI family and vertex alone, bisection)"):
+        diagnosis = diagnose_infeasibility(spec, solver=getattr(args, "solver", None), budget_s=budget)
+    with progress.stage("proving the certificates with proofs_check"):
+        doc = certify_infeasible(infeasible_document(spec, exc, diagnosis))
     code = exit_code(doc["certificate"]["verdict"])
     written: Path | None = out
     try:

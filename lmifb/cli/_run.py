@@ -216,7 +216,7 @@ def run_verify(args: Any) -> int:
             spec, design = load_and_design(source, args.solver, args.timeout)
     except _DESIGN_FAILURES as exc:
         if _infeasible.infeasible_like(exc):
-            return _write_infeasible(args, exc, source, reports=True)
+            return _write_infeasible(args, exc, source, reports=True, progress=progress)
         return _design_failed(args, exc, source)
     doc = design.to_json()
     doc["created"] = _now()
@@ -232,13 +232,14 @@ def run_verify(args: Any) -> int:
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name), progress)
 
 
-def _write_infeasible(args: Any, exc: BaseException, source: str, reports: bool) -> int:
+def _write_infeasible(args: Any, exc: BaseException, source: str, reports: bool,
+                      progress: Progress | None = None) -> int:
     """An infeasible design still gets its output folder: results.json with the diagnosis and the
     certificate, and (``reports``) its report; :mod:`lmifb.cli._infeasible`."""
     _log(_failure_message(exc, source, getattr(args, "timeout", None)))
     spec = load_design(source)
     out = Path(args.out) if getattr(args, "out", None) else _default_out(spec.name)
-    return _infeasible.write_infeasible(args, exc, spec, out, reports)
+    return _infeasible.write_infeasible(args, exc, spec, out, reports, progress)
 
 
 def _design_document(source: Any) -> dict[str, Any] | None:

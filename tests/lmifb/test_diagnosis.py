@@ -112,3 +112,32 @@ def test_the_design_core_never_runs_the_diagnosis() -> None:
         names = {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom | ast.Import) for a in n.names}
         mods = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
         assert "diagnosis" not in names and not any("diagnosis" in m for m in mods), name
+
+
+def test_a_family_infeasible_alone_at_all_vertices_but_not_at_each() -> None:
+    """State feedback on a pendulum whose input gain changes sign between the two vertices: each
+    vertex alone is stabilizable, but no common Lyapunov matrix exists (a Farkas certificate with
+    equal blocks, Y_1 = Y_2, cancels the opposite B's), so alpha alone is infeasible over the
+    polytope and no alpha >= 0 helps; the disk alone (|s| < r, which admits unstable poles) is
+    feasible, and with alpha kept no r helps."""
+    A = [[0, 1], [-19.6, 0]]
+    plant = lmifb.plant_from_vertices([{"A": A, "B": [[0], [200]]}, {"A": A, "B": [[0], [-200]]}],
+                                      positions=1)
+    spec = lmifb.DesignSpec(name="sign-flip", plant=plant, feedback=lmifb.Feedback.STATE,
+                            region=Region(alpha=2, radius=40))
+    d = diagnose_infeasibility(spec)
+    found = {p.id: p.finding for p in d.probes}
+    assert found["alone:alpha"] is Finding.INFEASIBLE_CERTIFIED and found["alone:radius"] is Finding.FEASIBLE
+    assert found["vertex:1"] is found["vertex:2"] is Finding.FEASIBLE
+    cert = next(p for p in d.probes if p.id == "alone:alpha").certificate
+    checks = proofs_check.check_infeasibility(json.loads(json.dumps(cert)))
+    assert all(c.status is proofs_check.Status.PASS for c in checks)
+    alpha, radius = _bracket(d, "alpha"), _bracket(d, "radius")
+    assert alpha.feasible is None and alpha.value(alpha.infeasible) == 0.0
+    assert radius.feasible is None and radius.steps == 0
+    # independently, in closed form: tr(A - B_1 K) + tr(A - B_2 K) = 2 tr(A) = 0 for every gain K,
+    # so no K makes both vertices stable (let alone with decay rate alpha)
+    rng = np.random.default_rng(0)
+    for K in rng.normal(scale=3.0, size=(20, 1, 2)):
+        worst = max(np.linalg.eigvals(np.array(A) - np.array(B) @ K).real.max() for B in ([[0], [200]], [[0], [-200]]))
+        assert worst >= -1e-9

@@ -64,9 +64,10 @@ def test_verify_reads_it_back_with_the_same_exit_code(proved: tuple) -> None:
 
 def test_report_renders_it_through_the_one_writer(proved: tuple) -> None:
     out = proved[1]
-    res = run_cli(["report", out / "results.json", "--no-pdf"], verify=False)
+    res = run_cli(["report", out / "results.json"], verify=False)
     assert res.code == 0, res.err
     assert _outputs.is_complete(out)
+    assert (out / "report.pdf").read_bytes().startswith(b"%PDF")
     assert "INFEASIBLE — proved by dual certificate" in (out / "report.html").read_text()
 
 
