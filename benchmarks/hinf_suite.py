@@ -7,14 +7,22 @@ timings are taken side by side in the same loop (medians over ``repeats``): ``hi
 certified bracket, AB13DD (``tol = 1e-10``), and one dense eigenvalue computation of the ``2n x 2n``
 Hamiltonian at the level of the norm (``numpy.linalg.eigvals``), the floor of any Hamiltonian
 method; interleaved, minimum over ``repeats`` rounds. Where the two norms differ by more than 1e-9,
-mpmath evaluates sigma_max at both frequencies and decides. Run with one BLAS thread.
+mpmath evaluates sigma_max at both frequencies and decides. Run with one BLAS thread. With a
+``baseline`` revision, proofs_check as of that git revision (:func:`baseline_from_git`) is timed in the
+same interleaved loop, so that before and after are compared on the same load.
 """
 
 from __future__ import annotations
 
+import importlib
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -104,7 +112,22 @@ def _timed(fns: list[Callable[[], Any]], repeats: int) -> tuple[list[float], lis
     return best, outs
 
 
-def one_case(family: str, n: int, seed: int, repeats: int = 5) -> dict[str, Any]:
+def baseline_from_git(rev: str) -> Callable[..., Any]:
+    """``hinf_norm`` of the ``proofs_check`` package as of git revision ``rev``, exported to a temporary
+    directory and imported as ``proofs_check_at_<rev>`` (its relative imports stay inside it)."""
+    root = Path(__file__).resolve().parent.parent
+    name = "proofs_check_at_" + "".join(c for c in rev if c.isalnum())
+    folder = Path(tempfile.mkdtemp(prefix="hinf-baseline-"))
+    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "proofs_check"], check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    (folder / "proofs_check").rename(folder / name)
+    sys.path.insert(0, str(folder))
+    return importlib.import_module(f"{name}.hinf").hinf_norm
+
+
+def one_case(family: str, n: int, seed: int, repeats: int = 5,
+             baseline: Callable[..., Any] | None = None) -> dict[str, Any]:
     from proofs_check.hinf import hinf_norm
 
     A, B, C, D = system(family, n, seed)
@@ -113,9 +136,14 @@ def one_case(family: str, n: int, seed: int, repeats: int = 5) -> dict[str, Any]
         h = hinf_norm(A, B, C, D)
     except Exception as exc:  # noqa: BLE001 - a crash is a failure of the run, recorded
         return {**record, "failure": f"hinf_norm raised {exc!r}"}
-    (t_ours, t_ref, t_eig), (_, (ref, f_ref), _) = _timed(
-        [lambda: hinf_norm(A, B, C, D), lambda: ab13dd(A, B, C, D),
-         _hamiltonian_eig(A, B, C, max(h.value, 1e-300))], repeats)
+    fns = [lambda: hinf_norm(A, B, C, D), lambda: ab13dd(A, B, C, D),
+           _hamiltonian_eig(A, B, C, max(h.value, 1e-300))]
+    if baseline is not None:
+        fns.append(lambda: baseline(A, B, C, D))
+    times, outs = _timed(fns, repeats)
+    (t_ours, t_ref, t_eig), (ref, f_ref) = times[:3], outs[1]
+    if baseline is not None:
+        record.update(baseline_s=times[3], baseline_value=outs[3].value)
     rel = abs(h.value - ref) / max(abs(ref), 1e-300)
     failure, referee = None, None
     if h.stability != "stable" or not np.isfinite(h.value):
@@ -136,10 +164,17 @@ def one_case(family: str, n: int, seed: int, repeats: int = 5) -> dict[str, Any]
 
 
 def suite(sizes: tuple[int, ...] = (10, 20, 40, 60, 100), per_row: int = 25,
-          repeats: int = 5) -> dict[str, Any]:
-    """Every family at every size, ``per_row`` seeds each (500 systems by default)."""
-    records = [one_case(f, n, s, repeats) for n in sizes for f in FAMILIES for s in range(per_row)]
-    return {"records": records, "rows": summarize(records)}
+          repeats: int = 5, baseline_rev: str | None = None) -> dict[str, Any]:
+    """Every family at every size, ``per_row`` seeds each (500 systems by default); with
+    ``baseline_rev``, the checker of that git revision is timed alongside."""
+    baseline = baseline_from_git(baseline_rev) if baseline_rev else None
+    run = {"start_utc": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "repeats": repeats,
+           "load_average_start": os.getloadavg()[0], "baseline_rev": baseline_rev,
+           "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS")}
+    records = [one_case(f, n, s, repeats, baseline) for n in sizes for f in FAMILIES
+               for s in range(per_row)]
+    run["load_average_end"] = os.getloadavg()[0]
+    return {"records": records, "rows": summarize(records), "run": run}
 
 
 def _refereed(r: dict[str, Any]) -> float:
@@ -170,13 +205,15 @@ def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
                      "worst_rel_diff_refereed": max(_refereed(r) for r in ok),
                      "worst_rtol": max(r["rtol"] for r in ok),
                      "max_iterations": max(r["iterations"] for r in ok)})
+        if all("baseline_s" in r for r in ok):
+            rows[-1].update(baseline_ms=1e3 * med(r["baseline_s"] for r in ok),
+                            ratio_baseline=med(r["baseline_s"] / r["ours_s"] for r in ok))
     return rows
 
 
-if __name__ == "__main__":  # quick look: python benchmarks/hinf_suite.py [per_row]
-    import sys
-
-    out = suite(per_row=int(sys.argv[1]) if len(sys.argv) > 1 else 5)
+if __name__ == "__main__":  # quick look: python benchmarks/hinf_suite.py [per_row [baseline_rev]]
+    out = suite(per_row=int(sys.argv[1]) if len(sys.argv) > 1 else 5,
+                baseline_rev=sys.argv[2] if len(sys.argv) > 2 else None)
     for row in out["rows"]:
         print("  ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
     for r in out["records"]:

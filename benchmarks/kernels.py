@@ -75,12 +75,13 @@ def dpp_sweep(n_alpha: int = 20) -> dict[str, Any]:
 
 # -- task 4 -------------------------------------------------------------------------------------
 
-def hinf_cases(per_row: int = 25, repeats: int = 3) -> dict[str, Any]:
+def hinf_cases(per_row: int = 25, repeats: int = 3, baseline_rev: str | None = None) -> dict[str, Any]:
     """Exact H-infinity norm against AB13DD and one Hamiltonian eigenvalue computation, four
-    families at n = 10 ... 100 (``per_row`` systems each, 500 by default): :mod:`hinf_suite`."""
+    families at n = 10 ... 100 (``per_row`` systems each, 500 by default): :mod:`hinf_suite`; with
+    ``baseline_rev`` (a git revision) the checker of that revision is timed in the same loop."""
     import hinf_suite
 
-    return hinf_suite.suite(per_row=per_row, repeats=repeats)
+    return hinf_suite.suite(per_row=per_row, repeats=repeats, baseline_rev=baseline_rev)
 
 
 # -- task 5 -------------------------------------------------------------------------------------

@@ -269,24 +269,34 @@ def hinf_vs_ab13dd_section(lines: list[str], targets: list[list[Any]]) -> list[s
     lines += ["## 4. Exact H-infinity norm: proofs_check.hinf.hinf_norm vs slycot AB13DD", ""]
     if not d:
         return lines + ["_no results_", ""]
-    rows, records = d["rows"], d["records"]
+    rows, records, run = d["rows"], d["records"], d.get("run") or {}
+    if run:
+        lines += [f"Run of {run['start_utc']} (load average {run['load_average_start']:.1f} at the start, "
+                  f"{run['load_average_end']:.1f} at the end, from other work on the 2 cores; "
+                  f"OPENBLAS_NUM_THREADS={run['blas_threads']}), `pytest benchmarks/test_bench_kernels.py "
+                  "-k hinf` only: this section is from that run, the others from their own results files."
+                  + (f" 'before' is proofs_check as of git revision {run['baseline_rev']}, timed in the "
+                     "same interleaved loop." if run.get("baseline_rev") else ""), ""]
     lines += ["`benchmarks/hinf_suite.py`: random stable systems (spectrum shifted to max Re = "
               "-(0.1 + U(0,1))) and lightly damped mass-spring chains (masses and springs U(0.5, 2), "
               "damping c K with c log-uniform in [1e-4, 1e-2]), SISO and 4x4, "
               f"{rows[0]['systems']} systems per row. For each system, `hinf_norm` with its certified "
               "bracket (requested rtol 1e-9), AB13DD (tol 1e-10) and one dense eigenvalue computation of "
-              "the 2n x 2n Hamiltonian at the level of the norm are timed interleaved (minimum of 5 "
-              "rounds: the machine is shared); the row shows medians over the systems, ratios are "
+              "the 2n x 2n Hamiltonian at the level of the norm are timed interleaved (minimum of "
+              f"{run.get('repeats', 5)} rounds: the machine is shared); the row shows medians over the systems, ratios are "
               "medians of the per-system ratios. Where the two norms differ by more than 1e-9, mpmath "
               "evaluates sigma_max at both peak frequencies (the referee; 'refereed' is the difference "
               "to that). A failure is an exception, a stability verdict other than stable, a certified "
               "bracket wider than 1e-9, or a bracket that mpmath contradicts.", ""]
+    before = all("baseline_ms" in r for r in rows)
     lines += table(["n", "family", "systems", "failures", "hinf_norm ms", "AB13DD ms", "ratio",
                     "one Hamiltonian eig ms", "ratio to eig", "worst rel. diff to AB13DD",
-                    "worst refereed", "worst rtol", "max iterations"],
+                    "worst refereed", "worst rtol", "max iterations"]
+                   + (["before ms", "speed-up vs before"] if before else []),
                    [[r["n"], r["family"], r["systems"], r["failures"], r["ours_ms"], r["ab13dd_ms"],
                      r["ratio_ab13dd"], r["eig_ms"], r["ratio_eig"], r["worst_rel_diff"],
                      r["worst_rel_diff_refereed"], r["worst_rtol"], r["max_iterations"]]
+                    + ([r["baseline_ms"], r["ratio_baseline"]] if before else [])
                     for r in rows])
     failures = [r for r in records if r.get("failure")]
     refereed = [r for r in records if r.get("referee")]
@@ -305,7 +315,11 @@ def hinf_vs_ab13dd_section(lines: list[str], targets: list[list[Any]]) -> list[s
                                   for r in failures[:10]) if failures else "") + ".",
               f"Worst relative difference to the refereed norm {worst:.2g} (to AB13DD's value "
               f"{max(r['worst_rel_diff'] for r in rows):.2g}).",
-              f"Rows slower than 2x AB13DD (median): {', '.join(slow) or 'none'}.", ""]
+              f"Rows slower than 2x AB13DD (median): {', '.join(slow) or 'none'}.",
+              "Rows above 5x one Hamiltonian eig (median): "
+              + (", ".join(f"n={r['n']} {r['family']} ({r['ratio_eig']:.2f}x)" for r in rows
+                           if r["ratio_eig"] > 5) or "none")
+              + ". The measured causes are in the profile of the last section.", ""]
     targets.append(["4: zero failures", f"{len(failures)} of {len(records)}", not failures])
     targets.append(["4: agreement 1e-9 on every system (refereed)", f"worst {worst:.2g}",
                     worst <= 1e-9])
@@ -395,19 +409,51 @@ def command_line_section(lines: list[str], targets: list[list[Any]]) -> list[str
     return lines + [save_fig(fig, "bench_cli.png"), ""]
 
 
-def sweep_throughput_section(lines: list[str]) -> list[str]:
-    """Section 9: lmifb sweep points per second, sequential / local workers / Dask, same run."""
+def sweep_throughput_section(lines: list[str], targets: list[list[Any]]) -> list[str]:
+    """Section 9: lmifb sweep points per second, sequential / local workers / Dask, same run; the
+    re-use of one compiled problem per worker against fresh designs."""
     data = load("sweep")
     if not data:
         return lines
+    reuse = data.pop("reuse", None)
     base = (data.get("sequential") or {}).get("seconds")
     rows = [[name, d["seconds"], d["points_per_second"], (base / d["seconds"]) if base else None]
             for name, d in data.items()]
     lines += ["## 9. Sweep throughput (`lmifb sweep`, issue 15.3)", "",
               "`benchmarks/test_bench_sweep.py`: 8 points of the pendulum (alpha = 1..4 x position/velocity), "
               "each designed and certified; the three executors give identical rows (asserted). The Dask "
-              "row includes starting a 2-worker LocalCluster; each point is a fresh design (no DPP re-use).", ""]
-    return lines + table(["executor", "wall s", "points / s", "vs sequential"], rows)
+              "row includes starting a 2-worker LocalCluster.", ""]
+    lines += table(["executor", "wall s", "points / s", "vs sequential"], rows)
+    return lines + ([""] + sweep_reuse_lines(reuse, targets) if reuse else [])
+
+
+def sweep_reuse_lines(d: dict[str, Any], targets: list[list[Any]]) -> list[str]:
+    """Design time per point of a region sweep re-using one compiled problem per worker."""
+    per_design = d["median_fresh_design_s"] / d["median_reuse_design_s"]
+    amortized = statistics.median(d["fresh_design_s"]) / d["mean_reuse_design_s"]
+    pairs = [(f, r) for f, r in zip(d["gamma_rows_fresh"], d["gamma_rows_reuse"], strict=True)
+             if f is not None and r is not None]
+    worst = max((abs(r - f) / f for f, r in pairs), default=None)
+    lower = sum(1 for f, r in pairs if r <= f * (1 + 1e-6))
+    lines = [f"**Re-use in region sweeps** (`lmifb sweep --alpha`, {d['example']}, {len(d['alphas'])} alphas "
+             f"in [{d['alphas'][0]:g}, {d['alphas'][-1]:g}], r = 48). `fresh`: `synthesize(spec)` per point "
+             "(two builds, two balanced solves and a centring); `re-use`: one `LmiProblem` per worker in the "
+             "coordinates of the sweep's middle point (DPP), one solve per point without centring "
+             "(`lmifb/cli/_sweep_reuse.py`); a point is kept only if self-checked and certified, else it is "
+             "designed fresh. The first re-use pays the reference point's fresh design and the compilation.", ""]
+    lines += table(["variant", "median s per design", "speed-up of re-use"],
+                   [["fresh synthesize", d["median_fresh_design_s"], None],
+                    ["re-use (first point, builds)", d["first_reuse_design_s"], None],
+                    ["re-use (other points)", d["median_reuse_design_s"], per_design],
+                    ["re-use (mean, first point included)", d["mean_reuse_design_s"], amortized]])
+    lines += ["", f"Verdicts identical on {sum(1 for o in d['outcomes'] if o)} of {len(d['outcomes'])} points "
+              f"(asserted); gamma of re-use <= fresh (1e-6 relative) on {lower} of {len(pairs)} certified points, "
+              f"largest relative difference {fmt(worst)} (a fresh design is centred within 1 % of the optimal "
+              f"mu). The whole sweep with certificates, sequentially: {d['sweep_fresh_s']:.1f} s fresh, "
+              f"{d['sweep_reuse_s']:.1f} s with re-use (proofs_check's certificate is the rest of each point).", ""]
+    targets.append(["sweep re-solve >= 3x faster per design than fresh builds",
+                    f"{per_design:.1f}x ({amortized:.1f}x with the first build)", per_design >= 3])
+    return lines
 
 
 PROFILE = Path(__file__).resolve().parent / "PROFILES.md"
@@ -430,7 +476,7 @@ def main() -> int:
     exact_ldl_section(body)
     command_line_section(body, targets)
     body += __import__("pdlf_examples").section(load("pdlf"))
-    sweep_throughput_section(body)
+    sweep_throughput_section(body, targets)
     lines += ["## Targets", ""]
     lines += table(["target", "measured", "met"],
                    [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import kernels
 import pytest
 from conftest import save
@@ -12,7 +14,10 @@ def test_dpp_sweep(benchmark):
 
 
 def test_hinf_vs_ab13dd(benchmark):
-    save("hinf", "suite", benchmark.pedantic(kernels.hinf_cases, rounds=1, iterations=1))
+    """``HINF_BASELINE_REV=<git revision>`` also times the checker of that revision (same run)."""
+    save("hinf", "suite", benchmark.pedantic(
+        kernels.hinf_cases, kwargs={"baseline_rev": os.environ.get("HINF_BASELINE_REV")}, rounds=1,
+        iterations=1))
 
 
 @pytest.mark.parametrize("n", [5, 20, 60])

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._hinf_evaluator import _Evaluator
-from ._hinf_hamiltonian import _crossing_frequencies, _hamiltonian
+from ._hinf_hamiltonian import _level_crossings
 from ._hinf_modal import _as_system, _balance, _Modal, _stability_of
 from ._hinf_peaks import _best_local_maximum, _first_level, _polished_bound, _search_scale
 
@@ -64,7 +64,7 @@ def _hinf_stable(ev: _Evaluator, rtol: float, hint: float = math.nan, first_leve
         # Between two doubles near w the peak can rise by about (spacing / half-width)^2 above s.
         gamma = max((1.0 + rtol) * low, s * (1.0 + rel) * (1.0 + _between_doubles(ev, w))
                     * (1.0 + 0.5 * rtol))
-        cand = _crossing_frequencies(_hamiltonian(ev.A, ev.B, ev.C, ev.D, gamma))
+        cand = _level_crossings(ev.A, ev.B, ev.C, ev.D, gamma)
         if cand.size == 0:
             return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
         cand = np.concatenate([[0.0], np.sort(cand)])

@@ -51,7 +51,7 @@ class _Evaluator:
         self.g_rows = (2.0 * (nz.sum(axis=1) + 4) * _EPS_LD)[:, None]   # + 1 for the diagonal
         self.g_cols = (2.0 * (nz.sum(axis=0) + 4) * _EPS_LD)[:, None]
         self._rows: tuple[_Rows, _Rows] | None = None
-        self.last_step = math.nan
+        self._lu: tuple[float, tuple] | None = None
 
     @property
     def rows(self) -> _Rows:
@@ -77,7 +77,7 @@ class _Evaluator:
             G = G.reshape((w.size,) + self.D.shape)
         else:
             G = self._g(w)[0]
-        return np.linalg.norm(G, 2, axis=(1, 2)) ** 2
+        return np.linalg.svd(G, compute_uv=False)[:, 0] ** 2
 
     # search: f = sigma_max^2 and its first two derivatives in omega
     def _g(self, w):
@@ -108,18 +108,18 @@ class _Evaluator:
             return f, f1, f2
         if G.shape[1] < G.shape[2]:     # work with the smaller Gram matrix G G^H
             G, G1, G2 = (np.conj(np.swapaxes(X, 1, 2)) for X in (G, G1, G2))
-        GH = np.conj(np.swapaxes(G, 1, 2))
-        M1 = np.conj(np.swapaxes(G1, 1, 2)) @ G
-        M1 = M1 + np.conj(np.swapaxes(M1, 1, 2))
-        M2 = np.conj(np.swapaxes(G2, 1, 2)) @ G
-        M2 = M2 + np.conj(np.swapaxes(M2, 1, 2)) + 2.0 * np.conj(np.swapaxes(G1, 1, 2)) @ G1
-        ev, U = np.linalg.eigh(GH @ G)
-        u = U[:, :, -1]
+        # f = largest eigenvalue of G^H G with eigenvector u; with M1 = G1^H G + G^H G1 and
+        # M2 = G2^H G + G^H G2 + 2 G1^H G1: f' = u^H M1 u, f'' = u^H M2 u + 2 sum_l |u_l^H M1 u|^2 / gap_l
+        # (perturbation theory of a simple eigenvalue), every term through products with G U.
+        ev, U = np.linalg.eigh(np.conj(np.swapaxes(G, 1, 2)) @ G)
         f = ev[:, -1]
-        f1 = np.einsum("ki,kij,kj->k", u.conj(), M1, u).real
-        f2 = np.einsum("ki,kij,kj->k", u.conj(), M2, u).real
+        GU, G1U = G @ U, G1 @ U
+        gu, g1u, g2u = GU[:, :, -1], G1U[:, :, -1], (G2 @ U[:, :, -1:])[:, :, 0]
+        f1 = 2.0 * np.sum((g1u.conj() * gu).real, axis=1)
+        f2 = 2.0 * np.sum((g2u.conj() * gu).real + np.abs(g1u) ** 2, axis=1)
+        cross = (np.einsum("kpl,kp->kl", G1U[:, :, :-1].conj(), gu)
+                 + np.einsum("kpl,kp->kl", GU[:, :, :-1].conj(), g1u))
         gap = f[:, None] - ev[:, :-1]
-        cross = np.einsum("kil,kij,kj->kl", U[:, :, :-1].conj(), M1, u)
         with np.errstate(divide="ignore", invalid="ignore"):
             f2 = f2 + 2.0 * np.where(gap > 0, np.abs(cross) ** 2 / gap, 0.0).sum(axis=1)
         return f, f1, f2
@@ -144,27 +144,46 @@ class _Evaluator:
             s_out[k], rel[k] = self._accurate_one(wk)
         return s_out, rel
 
-    def _accurate_one(self, wk: float, want: float = 0.0, newton: bool = False
-                      ) -> tuple[float, float]:
-        """One frequency; the residuals in ``longdouble``, or (when that bound exceeds ``want``)
-        exactly rounded by error-free transformations (:func:`_exact_residual`). With ``newton``,
-        ``self.last_step`` is the Newton step on sigma_max^2 from the same LU factors."""
-        n, ld = self.n, np.clongdouble
+    def _factor(self, wk: float):
+        """``(M, lu, piv, info)`` for :math:`M = j\\omega I - A`; the factors of the last frequency are
+        kept, so that the polishing Newton step and the bound at the same point share one LU."""
+        if self._lu is not None and self._lu[0] == wk:
+            return self._lu[1]
         M = -self.A.astype(complex)
-        M.flat[:: n + 1] += 1j * wk
+        M.flat[:: self.n + 1] += 1j * wk
         lu, piv, info = _zgetrf(M)
+        self._lu = (wk, (M, lu, piv, info))
+        return M, lu, piv, info
+
+    def direct(self, wk: float) -> tuple[float, float, float]:
+        """:math:`f = \\bar\\sigma^2` at ``wk`` from the direct LU (double precision, no bound: the
+        search only), the Newton step on it and the gain :math:`f'^2 / (2 |f''|)` it predicts (step NaN
+        and gain infinite where :math:`f` is not concave)."""
+        _, lu, piv, info = self._factor(wk)
+        if info != 0:
+            return math.nan, math.nan, math.nan
+        X = _zgetrs(lu, piv, self.Bc)[0]
+        X2 = _zgetrs(lu, piv, X)[0]
+        X3 = _zgetrs(lu, piv, X2)[0]
+        f, f1, f2 = self._f_from(np.array([wk]), (self.D + self.C @ X)[None],
+                                 (-1j * (self.C @ X2))[None], (-2.0 * (self.C @ X3))[None])
+        if not np.isfinite(f[0]):
+            return math.nan, math.nan, math.nan
+        if not f2[0] < 0:
+            return float(f[0]), math.nan, math.inf
+        return float(f[0]), float(-f1[0] / f2[0]), float(f1[0] ** 2 / (-2.0 * f2[0]))
+
+    def _accurate_one(self, wk: float, want: float = 0.0) -> tuple[float, float]:
+        """One frequency; the residuals in ``longdouble``, or (when that bound exceeds ``want``)
+        exactly rounded by error-free transformations (:func:`_exact_residual`)."""
+        ld = np.clongdouble
+        M, lu, piv, info = self._factor(wk)
         if info != 0:
             return math.nan, math.inf
         X = _zgetrs(lu, piv, self.Bc)[0]
         Z = _zgetrs(lu, piv, self.CH, trans=2)[0]
         if not (np.isfinite(X).all() and np.isfinite(Z).all()):
             return math.nan, math.inf
-        if newton:
-            X2 = _zgetrs(lu, piv, X)[0]
-            X3 = _zgetrs(lu, piv, X2)[0]
-            _, f1, f2 = self._f_from(np.array([wk]), (self.D + self.C @ X)[None],
-                                     (-1j * (self.C @ X2))[None], (-2.0 * (self.C @ X3))[None])
-            self.last_step = float(-f1[0] / f2[0]) if f2[0] < 0 else math.nan
         aM, aX, aZ = np.abs(M), np.abs(X), np.abs(Z)
         Ml, Xl, Zl = M.astype(ld), X.astype(ld), Z.astype(ld)
         r, s = self.B_ld - Ml @ Xl, self.CH_ld - Ml.conj().T @ Zl

@@ -10,13 +10,17 @@ import math
 
 import numpy as np
 
+from ._hinf_symplectic import hamiltonian_eigenvalues
+
 _IMAG_AXIS_RTOL = 1e-6   # loose on purpose: a false candidate only costs one more Newton start
+_STRUCTURED_MIN_N = 24   # below this order numpy's dense eigenvalues are as fast as MB03XD
 
 
-def _hamiltonian(A, B, C, D, gamma):
-    """:math:`\\mathcal{H}(\\gamma)` whose imaginary eigenvalues :math:`j\\omega` are the frequencies
-    where :math:`\\gamma` is a singular value of :math:`G(j\\omega)` (requires
-    :math:`\\gamma > \\sigma_{\\max}(D)`); zeros of :math:`\\gamma^2 I - G^\\sim G`."""
+def _hamiltonian_blocks(A, B, C, D, gamma):
+    """``(A_f, G, Q)`` of :math:`\\mathcal{H}(\\gamma) = [A_f, G; Q, -A_f^T]` whose imaginary eigenvalues
+    :math:`j\\omega` are the frequencies where :math:`\\gamma` is a singular value of
+    :math:`G(j\\omega)` (requires :math:`\\gamma > \\sigma_{\\max}(D)`); zeros of
+    :math:`\\gamma^2 I - G^\\sim G`."""
     if not D.any():
         Af, upper, lower = A, (B @ B.T) / gamma**2, -(C.T @ C)
     else:
@@ -31,7 +35,19 @@ def _hamiltonian(A, B, C, D, gamma):
     if nu > 0 and nl > 0:
         t2 = 2.0 ** round(0.5 * math.log2(nl / nu))
         upper, lower = upper * t2, lower / t2
-    return np.block([[Af, upper], [lower, -Af.T]])
+    return Af, upper, lower
+
+
+def _hamiltonian(A, B, C, D, gamma):
+    """The dense :math:`\\mathcal{H}(\\gamma)` of :func:`_hamiltonian_blocks`."""
+    return _dense(*_hamiltonian_blocks(A, B, C, D, gamma))
+
+
+def _dense(Af, upper, lower):
+    n = Af.shape[0]
+    Hm = np.empty((2 * n, 2 * n))
+    Hm[:n, :n], Hm[:n, n:], Hm[n:, :n], Hm[n:, n:] = Af, upper, lower, -Af.T
+    return Hm
 
 
 def _crossing_frequencies(Hm: np.ndarray) -> np.ndarray:
@@ -39,4 +55,20 @@ def _crossing_frequencies(Hm: np.ndarray) -> np.ndarray:
     lam = np.linalg.eigvals(Hm)
     scale = max(float(np.linalg.norm(Hm, 1)), 1e-300)
     near = np.abs(lam.real) <= _IMAG_AXIS_RTOL * scale
+    return np.unique(np.abs(lam[near].imag))
+
+
+def _level_crossings(A, B, C, D, gamma, structured: bool | None = None) -> np.ndarray:
+    """:func:`_crossing_frequencies` of :math:`\\mathcal{H}(\\gamma)`, from the structured eigenvalues
+    of ``MB03XD`` (:mod:`._hinf_symplectic`; same band, same backward-error assumption) when the order
+    is at least ``_STRUCTURED_MIN_N`` and the routine is available, else from the dense ones.
+    ``structured`` forces one path (``False``: dense; ``True``: structured where available)."""
+    Af, upper, lower = _hamiltonian_blocks(A, B, C, D, gamma)
+    if structured is None:
+        structured = Af.shape[0] >= _STRUCTURED_MIN_N
+    found = hamiltonian_eigenvalues(Af, upper, lower) if structured else None
+    if found is None:
+        return _crossing_frequencies(_dense(Af, upper, lower))
+    lam, norm1 = found
+    near = np.abs(lam.real) <= _IMAG_AXIS_RTOL * max(norm1, 1e-300)
     return np.unique(np.abs(lam[near].imag))

@@ -68,23 +68,24 @@ def _best_local_maximum(ev: _Evaluator, starts: np.ndarray):
 
 def _polished_bound(ev: _Evaluator, w: float, want: float):
     """:func:`_lower_bound` after up to two Newton steps on sigma_max^2 with derivatives from the
-    direct LU of each evaluation, so that the frequency is the local maximum to the resolution of
-    the direct evaluation (the modal form that located it may be some ulps off on a sharp peak).
-    Returns (lower bound, sigma_max, relative error bound, frequency)."""
+    direct LU of each evaluation (:meth:`_Evaluator.direct`), so that the frequency is the local
+    maximum to the resolution of the direct evaluation (the modal form that located it may be some
+    ulps off on a sharp peak); the bound is computed once, at the best point (any frequency gives a
+    lower bound). Returns (lower bound, sigma_max, relative error bound, frequency)."""
     if not math.isfinite(w) or ev.n == 0:
         return (*_lower_bound(ev, w, want), w)
     scale = float(_search_scale(ev, np.array([w]))[0])
-    best = (-math.inf, math.nan, math.inf, w)
-    for attempt in range(3):
-        s, rel = ev._accurate_one(w, want, newton=attempt < 2)
-        low = s * (1.0 - rel) if math.isfinite(s) and rel < 1.0 else 0.0
-        if low > best[0]:
-            best = (low, s, rel, w)
-        step = ev.last_step if attempt < 2 else math.nan
-        if not math.isfinite(step) or abs(step) < 0.5 * np.spacing(w):
+    best_w, best_f = w, -math.inf
+    for _ in range(3):
+        f, step, gain = ev.direct(w)
+        if not f > best_f:
+            break
+        best_w, best_f = w, f
+        # settled: the step would gain less than 1e-14 f (far below the 0.5 rtol the level clears)
+        if not math.isfinite(step) or abs(step) < 0.5 * np.spacing(w) or gain <= 1e-14 * f:
             break
         w = max(w + max(-scale, min(scale, step)), 0.0)
-    return best
+    return (*_lower_bound(ev, best_w, want), best_w)
 
 
 def _lower_bound(ev: _Evaluator, w: float, want: float = 0.0):
@@ -104,7 +105,7 @@ def _first_level(ev: _Evaluator, want: float = 0.0, hint: float = math.nan):
         f = ev.f_values(starts)
         starts = starts[np.argsort(np.where(np.isfinite(f), f, -np.inf))[::-1][:_NEWTON_STARTS]]
     if math.isfinite(hint):
-        starts = np.append(starts, hint)
+        starts = np.append(starts, abs(hint))   # a Newton start only: any hint is safe
     low, s, rel, w = _polished_bound(ev, _best_local_maximum(ev, starts)[0], want)
     d_low = ev.sigma_d * (1.0 - 10 * EPS)
     if d_low >= low:

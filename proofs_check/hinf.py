@@ -18,6 +18,14 @@ Theorem 1 claims that the closed loop of Eq. (6) satisfies :math:`\\|T_{wz}\\|_\
 Every matrix is first balanced by an exact power-of-two diagonal similarity (``A -> T^{-1} A T``,
 ``B -> T^{-1} B``, ``C -> C T``), which leaves :math:`G` unchanged bit for bit and keeps lightly damped,
 stiff loops (entries :math:`\\omega^2` next to 1) from losing digits.
+
+The eigenvalues of :math:`\\mathcal{H}(\\gamma)` come from SLICOT's structure-preserving ``MB03XD``
+(backward stable like the dense QR algorithm, about a third of its work; :mod:`._hinf_symplectic`) from
+order 24 on when slycot is installed, else from numpy's dense ``eigvals``; the same band decides the
+candidate crossings on both paths. The implementation is split by idea: :mod:`._hinf_modal` (balancing,
+stability), :mod:`._hinf_evaluator` and :mod:`._hinf_exact_sum` (:math:`\\bar\\sigma` and its bound),
+:mod:`._hinf_peaks` (Newton, lower bounds), :mod:`._hinf_hamiltonian` (the level test),
+:mod:`._hinf_bracket` (the iteration), :mod:`._hinf_response` (frequency response, grid).
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ from ._check import Check
 from ._hinf_bracket import HinfNorm, _prepare
 from ._hinf_bracket import _hinf_norm as _certified_norm
 from ._hinf_evaluator import _Evaluator
-from ._hinf_hamiltonian import _crossing_frequencies, _hamiltonian
+from ._hinf_hamiltonian import _level_crossings
 from ._hinf_modal import EPS, is_hurwitz, stability
 from ._hinf_peaks import _best_local_maximum, _first_level, _lower_bound
 from ._hinf_response import evaluation_tolerance, frequency_response, hinf_norm_grid, sigma_max
@@ -127,8 +135,7 @@ def level_test(A, B, C, D, gamma: float) -> tuple[float, float]:
     if As.shape[0] == 0 or Bs.shape[1] == 0 or Cs.shape[0] == 0:
         return (float(np.linalg.norm(D, 2)) if D.size else 0.0), math.inf
     ev = _Evaluator(As, Bs, Cs, D, modal)
-    cand = np.unique(np.concatenate([[0.0], _crossing_frequencies(_hamiltonian(As, Bs, Cs, D,
-                                                                               gamma))]))
+    cand = np.unique(np.concatenate([[0.0], _level_crossings(As, Bs, Cs, D, gamma)]))
     w, _ = _best_local_maximum(ev, np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])]))
     return _lower_bound(ev, w)[1], w
 
@@ -178,8 +185,7 @@ def _grid_check(i, system, exact, prefix):
     upper = exact.value * (1 + _GRID_SLACK * max(exact.rtol, EPS))
     found, found_w = 0.0, math.nan
     if upper > 0 and As.shape[0] and Bs.shape[1] and Cs.shape[0]:
-        cand = np.unique(np.concatenate([[0.0], _crossing_frequencies(
-            _hamiltonian(As, Bs, Cs, D, upper))]))
+        cand = np.unique(np.concatenate([[0.0], _level_crossings(As, Bs, Cs, D, upper)]))
         found_w, _ = _best_local_maximum(evaluator, np.concatenate([cand, 0.5 * (cand[:-1] +
                                                                                   cand[1:])]))
         found = _lower_bound(evaluator, found_w)[0]
