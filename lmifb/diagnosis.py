@@ -86,6 +86,7 @@ class Bracket:
     infeasible: Probe | None        # closest infeasible value found
     steps: int
     undecided: Probe | None = None  # closest-to-feasible probe between them that decided nothing
+    note: str | None = None         # why there is no feasible end, in words
 
     def value(self, probe: Probe | None) -> float | None:
         if probe is None:
@@ -99,13 +100,15 @@ class Bracket:
                 "undecided_value": self.value(self.undecided),
                 "feasible": None if self.feasible is None else self.feasible.to_json(),
                 "infeasible": None if self.infeasible is None else self.infeasible.to_json(),
-                "undecided": None if self.undecided is None else self.undecided.to_json()}
+                "undecided": None if self.undecided is None else self.undecided.to_json(),
+                "note": self.note}
 
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> Bracket:
         opt = lambda key: None if d.get(key) is None else Probe.from_json(d[key])  # noqa: E731
         return cls(parameter=d["parameter"], given=float(d["given"]), feasible=opt("feasible"),
-                   infeasible=opt("infeasible"), steps=int(d["steps"]), undecided=opt("undecided"))
+                   infeasible=opt("infeasible"), steps=int(d["steps"]), undecided=opt("undecided"),
+                   note=d.get("note"))
 
 
 @dataclass(frozen=True)
@@ -263,7 +266,9 @@ def _alpha_bracket(pr: _Prober, fams: tuple[str, ...], everyone: tuple[int, ...]
     bad = full if full.infeasible else None
     good = at(0.0, 0)
     if good.finding is not Finding.FEASIBLE:
-        return Bracket("alpha", given, None, good if good.infeasible else bad, 1)
+        note = ("even alpha = 0 (plain stability) is infeasible with the other constraints kept"
+                if good.infeasible else "alpha = 0 with the other constraints kept was undecided")
+        return Bracket("alpha", given, None, good if good.infeasible else bad, 1, None, note)
     return _bisect(pr, "alpha", given, good, bad or full, at, lambda p: p.finding is Finding.FEASIBLE)
 
 
@@ -275,8 +280,9 @@ def _radius_bracket(pr: _Prober, fams: tuple[str, ...], everyone: tuple[int, ...
     at = lambda r, k: pr.probe(f"bisection:radius:{k}", "bisection", fams, everyone,  # noqa: E731
                                replace(region, radius=r))
     bad = full
-    if without is not None and without.finding is not Finding.FEASIBLE:
-        return Bracket("radius", given, None, bad if bad.infeasible else None, 0)
+    if without is not None and without.infeasible:
+        return Bracket("radius", given, None, bad if bad.infeasible else None, 0, None,
+                       "without the disk the problem is infeasible too (" + without.id + ")")
     good, steps = None, 0
     r = given
     while good is None and steps < 20 and pr.remaining() > 0:
@@ -287,7 +293,8 @@ def _radius_bracket(pr: _Prober, fams: tuple[str, ...], everyone: tuple[int, ...
         elif p.infeasible:
             bad = p
     if good is None:
-        return Bracket("radius", given, None, bad if bad.infeasible else None, steps)
+        return Bracket("radius", given, None, bad if bad.infeasible else None, steps, None,
+                       f"no feasible r up to {r:.6g} (doubled {steps} times)")
     b = _bisect(pr, "radius", given, good, bad, at, lambda p: p.finding is Finding.FEASIBLE, steps)
     return b
 

@@ -130,13 +130,9 @@ def bracket_rows(doc: dict[str, Any]) -> list[dict[str, str]]:
 def _bracket_advice(b: dict[str, Any]) -> str:
     name = _PARAM.get(b["parameter"], b["parameter"])
     ok, bad = b.get("feasible_value"), b.get("infeasible_value")
-    if ok is None and b["parameter"] == "alpha" and bad == 0:
-        return ("even alpha = 0 (plain stability) is infeasible with the other constraints kept: "
-                "relaxing alpha does not help; relax the others")
-    if ok is None and b["parameter"] == "radius" and b.get("steps") == 0:
-        return "without the disk the problem is still infeasible: no r helps; relax the others"
     if ok is None:
-        return f"no feasible {name} was found with the other constraints kept: relax the others"
+        why = b.get("note") or f"no feasible {name} was found with the other constraints kept"
+        return f"{why}: relaxing {name} alone does not help; relax the others"
     if b["parameter"] == "alpha":
         tail = "" if bad is None else f" (infeasible at {bad:.6g})"
         return f"largest feasible alpha in [{ok:.6g}, {_value(b, 'infeasible')}]; relax alpha to ≤ {ok:.6g}{tail}"

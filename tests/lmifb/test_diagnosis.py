@@ -133,8 +133,8 @@ def test_a_family_infeasible_alone_at_all_vertices_but_not_at_each() -> None:
     checks = proofs_check.check_infeasibility(json.loads(json.dumps(cert)))
     assert all(c.status is proofs_check.Status.PASS for c in checks)
     alpha, radius = _bracket(d, "alpha"), _bracket(d, "radius")
-    assert alpha.feasible is None and alpha.value(alpha.infeasible) == 0.0
-    assert radius.feasible is None and radius.steps == 0
+    assert alpha.feasible is None and alpha.value(alpha.infeasible) == 0.0 and "even alpha = 0" in (alpha.note or "")
+    assert radius.feasible is None and radius.steps == 0 and "without the disk" in (radius.note or "")
     # independently, in closed form: tr(A - B_1 K) + tr(A - B_2 K) = 2 tr(A) = 0 for every gain K,
     # so no K makes both vertices stable (let alone with decay rate alpha)
     rng = np.random.default_rng(0)
