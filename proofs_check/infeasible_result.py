@@ -133,8 +133,25 @@ def _diagnosis_checks(doc: dict[str, Any]) -> list[Check]:
     return out
 
 
-def verify_infeasible(doc: dict[str, Any]) -> Certificate:
-    """The certificate of an ``lmifb/infeasible/v1`` document (module docstring).
+def _design_binding(doc: dict[str, Any], design: Any) -> Check:
+    """``infeasibility.design``: the document was made from ``design`` (sha256 of its canonical JSON)."""
+    from .scope import canonical_sha256
+
+    stored = (doc.get("design") or {}).get("source_sha256")
+    try:
+        given = canonical_sha256(design)
+    except (TypeError, ValueError) as exc:
+        given = f"not hashable: {exc}"
+    ok = stored is not None and stored == given
+    return Check(id="infeasibility.design", family="infeasibility",
+                 title="the results document was made from the given design", status=Status.PASS if ok
+                 else Status.FAIL, margin=1.0 if ok else -math.inf, tolerance=0.0,
+                 evidence={"stored_sha256": stored, "design_sha256": given})
+
+
+def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
+    """The certificate of an ``lmifb/infeasible/v1`` document (module docstring); with ``design``
+    (the parsed design.json), also that the document was made from it.
 
     Raises
     ------
@@ -147,7 +164,7 @@ def verify_infeasible(doc: dict[str, Any]) -> Certificate:
     for key in ("design", "plant", "infeasibility"):
         if not isinstance(doc.get(key), dict):
             raise ResultFormatError(f"$.{key}: missing")
-    main = _main_checks(doc)
+    main = _main_checks(doc) + ([] if design is None else [_design_binding(doc, design)])
     proved = all(c.status is Status.PASS for c in main)
     region = (doc["design"].get("region") or {})
     where = ", ".join(f"{k} = {region[k]:g}" for k in _REGION_KEYS if region.get(k) is not None)

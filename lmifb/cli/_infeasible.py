@@ -52,11 +52,12 @@ def infeasible_document(spec: Any, exc: BaseException, diagnosis: Any) -> dict[s
             "versions": versions()}
 
 
-def certify_infeasible(doc: dict[str, Any]) -> dict[str, Any]:
-    """``doc`` with the verdict of proofs_check re-derived from the plain data."""
+def certify_infeasible(doc: dict[str, Any], design: Any = None) -> dict[str, Any]:
+    """``doc`` with the verdict of proofs_check re-derived from the plain data (and bound to the
+    parsed ``design``, when given)."""
     from proofs_check.infeasible_result import verify_infeasible
 
-    cert = verify_infeasible(json.loads(json.dumps(doc))).to_json()
+    cert = verify_infeasible(json.loads(json.dumps(doc)), design=design).to_json()
     return dict(doc, certificate=cert, status="proved" if cert["verdict"] == "not-certified" else "not-proved")
 
 
@@ -121,9 +122,10 @@ def emit(args: Any, doc: dict[str, Any], code: int, out: Path | None) -> None:
         print(summary(doc, out))
 
 
-def reverify(args: Any, doc: dict[str, Any]) -> int:
-    """``lmifb verify results.json`` on an infeasible document: the certificate proved again."""
-    doc = certify_infeasible(doc)
+def reverify(args: Any, doc: dict[str, Any], design: Any = None) -> int:
+    """``lmifb verify results.json [--design design.json]`` on an infeasible document: the certificate
+    proved again (and the document bound to the design file)."""
+    doc = certify_infeasible(doc, design)
     code = exit_code(doc["certificate"]["verdict"])
     emit(args, doc, code, None)
     return code

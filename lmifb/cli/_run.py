@@ -318,9 +318,9 @@ def run_reverify(args: Any) -> int:
 
     try:
         doc = _read_results(args.results)
-        if _infeasible.is_infeasible_document(doc):
-            return _infeasible.reverify(args, doc)
         design = read_json_file(args.design) if getattr(args, "design", None) else None
+        if _infeasible.is_infeasible_document(doc):
+            return _infeasible.reverify(args, doc, design)
         cert = proofs_check.verify(doc, design=design).to_json()
     except DesignFileError as exc:
         return _input_error(exc, args.results)

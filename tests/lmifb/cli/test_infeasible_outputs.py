@@ -112,3 +112,13 @@ def test_unproved_infeasibility_writes_a_not_certified_folder(tmp_path: Path, mo
     html = (tmp_path / "out" / "report.html").read_text()
     assert "NOT CERTIFIED — solver reported infeasibility without proof" in html
     assert run_cli(["verify", tmp_path / "out" / "results.json"], verify=False).code == 3
+
+
+def test_verify_with_the_design_file_binds_the_document_to_it(proved: tuple, tmp_path: Path) -> None:
+    results = proved[1] / "results.json"
+    same = write_design(tmp_path, mutated("pendulum_position", region=REGION), "same.json")
+    res = run_cli(["verify", results, "--design", same, "--json"], verify=False)
+    assert res.code == 1 and "infeasibility.design" not in res.json()["failed"], res.err
+    other = write_design(tmp_path, mutated("pendulum_position", region={"alpha": 10, "radius": 10.4}), "other.json")
+    res = run_cli(["verify", results, "--design", other, "--json"], verify=False)
+    assert res.code == 3 and "infeasibility.design" in res.json()["failed"]
