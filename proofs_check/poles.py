@@ -5,9 +5,12 @@ Equation numbers refer to the paper in ``../shared/paper/``. The design closed l
 must satisfy ``Re s < -alpha`` (alpha null -> 0: Hurwitz), ``|s| < r`` and ``|Im s| < -Re s tan(theta)``.
 
 Margin: the smallest distance of an eigenvalue to the boundary of the region, signed (negative if the
-eigenvalue lies outside). Tolerance (Bauer-Fike): ``kappa_2(V) (4 n eps ||A_cl||_F + ||F||_F)`` with
-``V`` the computed eigenvector matrix (unit columns) and ``F`` the entrywise bound on the error of forming
-``A - B K``; a defective or nearly defective loop therefore comes out inconclusive, never a false pass.
+eigenvalue lies outside). Tolerance: from verified discs (issue 11; :mod:`._eig_enclosure`, Gershgorin's
+theorem on the similarity ``V^{-1} A V`` bounded rigorously, Rump, Acta Numerica 2010) that hold every
+eigenvalue of every loop within ``F`` of ``A - B K`` (``F`` the entrywise bound of the forming error
+and of the scope's radii); :func:`decide_margins` passes a loop only if every disc lies inside the
+region and fails it only if a connected component of discs lies wholly outside. A defective loop gets
+wide discs (or Gershgorin's discs of the loop itself) and comes out inconclusive, never a false pass.
 
 Vertex eigenvalues are necessary conditions only; the LMI families prove the region on the polytope.
 ``poles-grid`` samples the simplex (vertices, edge lattices, Dirichlet interior points), ``poles-box``
@@ -22,8 +25,9 @@ import math
 import numpy as np
 import scipy.linalg
 
-from ._check import Check
+from ._check import Check, Status, classify
 from ._data import Region, ResultData, Vertex
+from ._eig_enclosure import Enclosure, enclose_eigenvalues
 from ._expr import evaluate_matrix
 from .augment import augment, augment_radius, batched_closed_loop
 from .grids import box_samples, simplex_grid
@@ -67,23 +71,56 @@ def balanced(Acl: np.ndarray, forming: np.ndarray | None = None
     return out, fout
 
 
+def _margin_error(centers: np.ndarray, region: Region) -> np.ndarray:
+    """A-priori bound of the rounding of :func:`region_margin` at ``centers`` (a few ulps of the
+    magnitudes it combines: ``arctan2``, ``sin`` and the products are correctly rounded to ~1 ulp)."""
+    scale = np.abs(centers) + abs(region.alpha or 0.0) + (region.radius or 0.0)
+    return 16.0 * EPS * scale
+
+
+def decide_margins(enclosure: Enclosure, region: Region) -> tuple[np.ndarray, np.ndarray]:
+    """Margin and tolerance of each loop from its verified discs, such that :func:`~._check.classify`
+    gives the sound verdict.
+
+    The region is convex and :func:`region_margin` ``m`` is 1-Lipschitz, so a disc ``(c_i, rho_i)``
+    lies inside S when ``m(c_i) > rho_i`` and wholly outside when ``m(c_i) < -rho_i`` (``rho_i`` here
+    includes the rounding of ``m``). With ``M = min_i m(c_i)``:
+
+    * pass iff every disc is inside: tolerance ``M - min_i (m_i - rho_i)`` (``>= rho`` of the worst
+      eigenvalue), so that ``M > tol`` exactly when ``min_i (m_i - rho_i) > 0``;
+    * fail only if a connected component of discs lies wholly outside (it holds as many eigenvalues
+      as discs): tolerance the smallest radius of such a disc, which is ``< -M``;
+    * otherwise inconclusive: tolerance ``max(M - min_i (m_i - rho_i), -M) >= |M|``.
+    """
+    m = region_margin(enclosure.centers, region)
+    with np.errstate(invalid="ignore"):
+        rho = enclosure.radii + _margin_error(enclosure.centers, region)
+        rho = rho * (1.0 + 4 * EPS)
+        M = m.min(axis=1)
+        tol = M - (m - rho).min(axis=1)
+        outside = m + rho < 0
+    some = np.flatnonzero(outside.any(axis=1))
+    if some.size:
+        sub = Enclosure(enclosure.eigenvalues[some], enclosure.centers[some], enclosure.radii[some],
+                        enclosure.verified[some])
+        proved = sub.components_within(outside[some])
+        tol[some] = np.where(proved.any(axis=1), np.where(proved, rho[some], np.inf).min(axis=1),
+                             np.maximum(tol[some], -M[some]))
+    return M, tol
+
+
 def eig_margins(Acl: np.ndarray, region: Region, forming: np.ndarray | None = None):
-    """Eigenvalues, margins and Bauer-Fike tolerances of a stack ``(k, n, n)`` of closed loops.
+    """Eigenvalues, margins and tolerances of a stack ``(k, n, n)`` of closed loops.
 
     ``forming`` is an entrywise bound ``(k, n, n)`` on the distance of the true loops to ``Acl``. The
-    eigenvalues are computed on the power-of-two balanced loops (:func:`balanced`), and the tolerance
-    ``kappa_2(V) (4 n eps ||A_b||_F + ||F_b||_F)`` on them too."""
+    loops are balanced by an exact power-of-two similarity (:func:`balanced`); the verified discs of
+    :func:`~._eig_enclosure.enclose_eigenvalues` (Gershgorin on ``V^{-1} A V``, each disc weighted by
+    the eigenvalue's own distance to the boundary) enclose every eigenvalue of every loop within
+    ``forming``, and :func:`decide_margins` turns them into a margin and a tolerance."""
     Ab, Fb = balanced(Acl, forming)
-    w, V = np.linalg.eig(Ab)
-    with np.errstate(all="ignore"):
-        kappa = np.linalg.cond(V)
-    kappa = np.where(np.isfinite(kappa), kappa, np.inf)
-    n = Ab.shape[-1]
-    size = 4 * n * EPS * np.linalg.norm(Ab, axis=(1, 2))
-    if Fb is not None:
-        size = size + np.linalg.norm(Fb, axis=(1, 2))
-    margins = region_margin(w, region).min(axis=1)
-    return w, margins, kappa * size
+    enclosure = enclose_eigenvalues(Ab, Fb, widths=lambda c: region_margin(c, region))
+    margins, tols = decide_margins(enclosure, region)
+    return enclosure.eigenvalues, margins, tols
 
 
 def _point_check(cid: str, family: str, title: str, w: np.ndarray, margin: float, tol: float,
@@ -116,8 +153,15 @@ def _stack_loops(data: ResultData, beta: np.ndarray) -> np.ndarray:
 
 
 def _grid_check(cid: str, family: str, title: str, w, margins, tols, extra_of) -> Check:
-    worst = int(np.argmin(margins))
-    undecided = int(np.sum(np.abs(margins) <= tols))
+    """One check for a stack: the smallest margin among the failed loops, else among the undecided,
+    else among all (a passed grid needs every loop passed, not only the one of smallest margin)."""
+    status = np.array([classify(float(m), float(t)) for m, t in zip(margins, tols, strict=True)])
+    undecided = int(np.sum(status == Status.INCONCLUSIVE))
+    for level in (Status.FAIL, Status.INCONCLUSIVE, Status.PASS):
+        chosen = np.flatnonzero(status == level)
+        if chosen.size:
+            worst = int(chosen[np.argmin(np.nan_to_num(margins[chosen], nan=-np.inf))])
+            break
     extra = {"n_points": len(margins), "n_undecided": undecided, **extra_of(worst)}
     return _point_check(cid, family, title, w[worst], margins[worst], tols[worst], extra)
 

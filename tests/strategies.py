@@ -17,6 +17,10 @@ Size caps (keep them: tests are budgeted on them)
   ``c + t**2`` or ``c + cos(t)`` and ``sqrt`` arguments ``c + t**2`` with ``c >= 0.5`` (``c > 1`` for the
   cosine), so they stay away from 0 by construction; integer exponents ``0..3``, ``exp`` of a leaf
   or of a ``sin``/``cos``.
+* matrices of known spectrum (the eigenvalue enclosure): ``n <= 7``, integer entries ``< 2^53`` (exact
+  in binary64); eigenvalues ``-m 2^e`` (``m`` in ``1..15``, ``e <= 24``: a spread up to ``2.5e8``),
+  complex pairs ``a +- i b`` of the same magnitudes, clusters ``lam, lam - 1`` next to ``|lam| >= 2^10``;
+  the similarity is unimodular with unit-triangular factors of entries in ``[-2, 2]``.
 
 Matrices are drawn from a seeded ``numpy.random.Generator`` (the seed and the dimensions are
 hypothesis draws), which keeps examples reproducible under the ``ci`` profile.
@@ -246,3 +250,62 @@ def parameter_boxes(draw, n_params=(1, 4)):
 def expression_trees(names, max_depth=3):
     """Random expression strings of the design-file grammar over ``names`` (see the size caps)."""
     return _grow(list(names), max_depth)
+
+
+def _unit_triangular_inverse(L):
+    """Inverse of a unit lower-triangular integer matrix (Python ints; exact)."""
+    n = len(L)
+    X = [[int(i == j) for j in range(n)] for i in range(n)]
+    for i in range(n):
+        for j in range(i):
+            X[i] = [x - L[i][j] * y for x, y in zip(X[i], X[j], strict=True)]
+    return X
+
+
+def _int_matmul(X, Y):
+    return [[sum(a * b for a, b in zip(row, col, strict=True)) for col in zip(*Y, strict=True)]
+            for row in X]
+
+
+@st.composite
+def known_spectrum_matrices(draw, n_max=7, log2_spread_max=24, clusters=True, entry_max=2):
+    """``(A, eigenvalues, separated)``: an integer matrix ``A = S B S^{-1}`` (exact in binary64) with
+    ``S = L U`` unimodular and ``B`` block diagonal (``-m 2^e`` and ``[[a, b], [-b, a]]`` blocks), its
+    exact eigenvalues, and whether they are pairwise apart by at least a tenth of their magnitude."""
+    n = draw(st.integers(2, n_max))
+    rng = np.random.default_rng(draw(SEEDS))
+    spread = draw(st.integers(0, log2_spread_max))
+    size = draw(st.integers(1, entry_max))
+    blocks, eigs = [], []
+    while sum(len(b) for b in blocks) < n:
+        magnitude = int(rng.integers(1, 16)) << int(rng.integers(0, spread + 1))
+        kind = draw(st.sampled_from(["real", "pair", "cluster"] if clusters else ["real", "pair"]))
+        room = n - sum(len(b) for b in blocks)
+        if kind == "pair" and room >= 2:
+            b = int(rng.integers(1, 16)) << int(rng.integers(0, spread + 1))
+            blocks.append([[-magnitude, b], [-b, -magnitude]])
+            eigs += [complex(-magnitude, b), complex(-magnitude, -b)]
+        elif kind == "cluster" and room >= 2:
+            lam = -(magnitude << 10)
+            blocks += [[[lam]], [[lam - 1]]]
+            eigs += [complex(lam), complex(lam - 1)]
+        else:
+            blocks.append([[-magnitude]])
+            eigs.append(complex(-magnitude))
+    B = [[0] * n for _ in range(n)]
+    at = 0
+    for block in blocks:
+        for i, row in enumerate(block):
+            B[at + i][at:at + len(row)] = row
+        at += len(block)
+    L = [[int(rng.integers(-size, size + 1)) if j < i else int(i == j) for j in range(n)] for i in range(n)]
+    U = [[int(rng.integers(-size, size + 1)) if j < i else int(i == j) for j in range(n)] for i in range(n)]
+    S = _int_matmul(L, [list(r) for r in zip(*U, strict=True)])          # L U^T, both unit-triangular
+    S_inv = _int_matmul([list(r) for r in zip(*_unit_triangular_inverse(U), strict=True)],
+                        _unit_triangular_inverse(L))
+    A = _int_matmul(_int_matmul(S, B), S_inv)
+    assume(all(abs(a) < 2**53 for row in A for a in row))
+    eigs = np.array(eigs)
+    gaps = np.where(np.eye(n, dtype=bool), np.inf, np.abs(eigs[:, None] - eigs[None, :]))
+    separated = bool(np.all(gaps >= 0.1 * np.maximum(np.abs(eigs)[:, None], np.abs(eigs)[None, :])))
+    return np.array(A, dtype=float), eigs, separated

@@ -80,10 +80,19 @@ def test_box_family_fails_when_box_leaves_the_region(design):
     assert _by_id(check_poles_box(parse_result(wide)))["poles-box"].status is Status.FAIL
 
 
-def test_defective_loop_on_boundary_is_not_a_pass():
+def test_nearly_defective_loop_is_decided_by_its_verified_discs():
+    """[[-1, 1], [1e-20, -1]] has the eigenvalues -1 +- 1e-10 (closed form): both inside Re s < -(1 - 1e-9)
+    by ~1e-9, which the verified discs (issue 11) certify; with the entries known only to 1e-16 the
+    interval holds matrices with an eigenvalue -1 + 1e-8, outside: never a pass."""
+    from proofs_check._check import classify
+
     J = np.array([[[-1.0, 1.0], [1e-20, -1.0]]])
-    _, margins, tols = eig_margins(J + np.array([[[0, 0], [0, 0.0]]]), Region(1.0 - 1e-9, None, None))
-    assert abs(margins[0]) <= tols[0]
+    region = Region(1.0 - 1e-9, None, None)
+    _, margins, tols = eig_margins(J, region)
+    assert classify(float(margins[0]), float(tols[0])) is Status.PASS
+    assert abs(margins[0] - (1e-9 - 1e-10)) < 1e-15
+    _, margins, tols = eig_margins(J, region, np.full((1, 2, 2), 1e-16))
+    assert classify(float(margins[0]), float(tols[0])) is not Status.PASS
 
 
 def test_hinf_grid(design):
