@@ -135,8 +135,12 @@ def _bracket_advice(b: dict[str, Any]) -> str:
         return f"{why}: relaxing {name} alone does not help; relax the others"
     if b["parameter"] == "alpha":
         tail = "" if bad is None else f" (infeasible at {bad:.6g})"
+        if b.get("undecided_value") is not None:
+            tail += f"; the solver could not decide at {b['undecided_value']:.6g}"
         return f"largest feasible alpha in [{ok:.6g}, {_value(b, 'infeasible')}]; relax alpha to ≤ {ok:.6g}{tail}"
-    return f"smallest feasible r in [{_value(b, 'infeasible')}, {ok:.6g}]; relax r to ≥ {ok:.6g}"
+    tail = "" if b.get("undecided_value") is None else \
+        f"; the solver could not decide at {b['undecided_value']:.6g}"
+    return f"smallest feasible r in [{_value(b, 'infeasible')}, {ok:.6g}]; relax r to ≥ {ok:.6g}{tail}"
 
 
 def advice(doc: dict[str, Any]) -> list[str]:
