@@ -6,8 +6,11 @@ is *proved* only when its dual (Farkas) certificate
 
 1. is bound to the document (``infeasibility.binding``): same feedback kind, objective and region as
    ``design``, and its plant vertices are exactly the stored ``plant.vertices`` (A and B), so that a
-   certificate of some other, easier-to-refute problem cannot be passed off as this one; and
-2. passes :func:`proofs_check.infeasibility.check_infeasibility` (exact rational arithmetic).
+   certificate of some other, easier-to-refute problem cannot be passed off as this one;
+2. passes :func:`proofs_check.infeasibility.check_infeasibility` (exact rational arithmetic); and,
+   when the design file is given, the document was made from it (``scope.binding``, sha256) and its
+   stored vertices are the polytope corners the checker derives itself from the design's expressions
+   (``consistency.scope-vertices``, :func:`proofs_check.scope.derive_scope`).
 
 The verdict is then ``not-certified`` (exit 1: nothing can be certified, and that is proved), in every
 other case ``inconclusive`` (exit 3); never ``certified``. The diagnosis' own certificates (each family
@@ -133,20 +136,26 @@ def _diagnosis_checks(doc: dict[str, Any]) -> list[Check]:
     return out
 
 
-def _design_binding(doc: dict[str, Any], design: Any) -> Check:
-    """``infeasibility.design``: the document was made from ``design`` (sha256 of its canonical JSON)."""
-    from .scope import canonical_sha256
+def _design_checks(doc: dict[str, Any], design: Any) -> tuple[list[Check], str | None]:
+    """With the design file: the scope checks of :func:`proofs_check.scope.derive_scope` (binding by
+    sha256, the enclosure, the kinematic rows) and that the stored plant vertices are the corners the
+    checker derives itself (``consistency.scope-vertices``); and the scope statement."""
+    from ._data import parse_result
+    from .scope import derive_scope
 
-    stored = (doc.get("design") or {}).get("source_sha256")
+    plant = doc["plant"]
     try:
-        given = canonical_sha256(design)
-    except (TypeError, ValueError) as exc:
-        given = f"not hashable: {exc}"
-    ok = stored is not None and stored == given
-    return Check(id="infeasibility.design", family="infeasibility",
-                 title="the results document was made from the given design", status=Status.PASS if ok
-                 else Status.FAIL, margin=1.0 if ok else -math.inf, tolerance=0.0,
-                 evidence={"stored_sha256": stored, "design_sha256": given})
+        n, m = int(plant["n"]), int(plant["m"])
+        n_aug = n if doc["design"].get("feedback") == "state" else n + m
+        stand_in = {"schema": "lmifb/result/v1", "name": doc.get("name", ""), "design": doc["design"],
+                    "plant": plant, "gain": {"K": np.zeros((m, n_aug)).tolist()}, "lmi": None,
+                    "controller": {}}
+        scope = derive_scope(parse_result(stand_in), design)
+    except (ResultFormatError, KeyError, TypeError, ValueError) as exc:
+        return [Check(id="scope.binding", family="scope", title="the results document was made from the "
+                      "given design", status=Status.FAIL, margin=-math.inf, tolerance=0.0,
+                      evidence={"reason": f"{type(exc).__name__}: {exc}"[:500]})], None
+    return list(scope.checks), scope.statement
 
 
 def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
@@ -164,13 +173,20 @@ def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
     for key in ("design", "plant", "infeasibility"):
         if not isinstance(doc.get(key), dict):
             raise ResultFormatError(f"$.{key}: missing")
-    main = _main_checks(doc) + ([] if design is None else [_design_binding(doc, design)])
+    main = _main_checks(doc)
+    statement = None
+    if design is not None:
+        bound, statement = _design_checks(doc, design)
+        main += bound
     proved = all(c.status is Status.PASS for c in main)
     region = (doc["design"].get("region") or {})
     where = ", ".join(f"{k} = {region[k]:g}" for k in _REGION_KEYS if region.get(k) is not None)
+    polytope = ("" if statement is None else
+                f" (the corners of the polytope lmifb designs on for {statement}; a controller for the "
+                "physical plants alone is not excluded, only one this method can certify)")
     scope = (f"Proved: the LMIs of Theorems 1-2 have no common solution for the region {where or '(none)'} "
-             f"at the {len(doc['plant'].get('vertices') or [])} stored plant vertices (dual certificate "
-             "checked in exact arithmetic); no controller can be certified by this method for it."
+             f"at the {len(doc['plant'].get('vertices') or [])} stored plant vertices{polytope} (dual "
+             "certificate checked in exact arithmetic); no controller can be certified by this method for it."
              if proved else
              "Not proved: the solver reported infeasibility, but no dual certificate bound to this design "
              "was verified; the design is inconclusive, neither certified nor proved impossible.")

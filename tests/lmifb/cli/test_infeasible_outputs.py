@@ -118,7 +118,21 @@ def test_verify_with_the_design_file_binds_the_document_to_it(proved: tuple, tmp
     results = proved[1] / "results.json"
     same = write_design(tmp_path, mutated("pendulum_position", region=REGION), "same.json")
     res = run_cli(["verify", results, "--design", same, "--json"], verify=False)
-    assert res.code == 1 and "infeasibility.design" not in res.json()["failed"], res.err
+    assert res.code == 1 and res.json()["failed"] == [], res.err
+    assert {"scope.binding", "consistency.scope-vertices"} <= {c["id"] for c in res.json()["checks"]}
     other = write_design(tmp_path, mutated("pendulum_position", region={"alpha": 10, "radius": 10.4}), "other.json")
     res = run_cli(["verify", results, "--design", other, "--json"], verify=False)
-    assert res.code == 3 and "infeasibility.design" in res.json()["failed"]
+    assert res.code == 3 and "scope.binding" in res.json()["failed"]
+
+
+def test_swapped_plant_vertices_are_caught_by_the_design_file(proved: tuple, tmp_path: Path) -> None:
+    """The stored plant and the certificate's plant changed together (so the certificate is still bound
+    to the document): the vertices the checker derives from the design file itself differ."""
+    doc = json.loads((proved[1] / "results.json").read_text())
+    for vertices in (doc["plant"]["vertices"], doc["infeasibility"]["dual_certificate"]["plant"]["vertices"]):
+        vertices[0]["B"] = (2 * np.array(vertices[0]["B"])).tolist()
+    path = tmp_path / "results.json"
+    path.write_text(json.dumps(doc))
+    design = write_design(tmp_path, mutated("pendulum_position", region=REGION), "design.json")
+    res = run_cli(["verify", path, "--design", design, "--json"], verify=False)
+    assert res.code == 3 and "consistency.scope-vertices" in res.json()["failed"]
