@@ -25,9 +25,9 @@ discs contain the true Gershgorin discs, and the counting argument deforms the o
 minimises ``max_i rho_i / w_i``), so eigenvalues spread over many decades each get a radius in their
 own scale; the unscaled discs are kept when they are better. A loop whose discs are still wide for
 its widths is refined (:func:`_refined`): three Newton corrections of the eigenpairs, the
-eigenvectors kept as an unevaluated pair ``V + W`` and the residual ``R`` formed in twice the working
-precision by compensated dot products (Ogita, Rump, Oishi 2005), then verified again; the better
-discs are kept. When ``V`` cannot be verified invertible (``||E||_inf >= 1``: a defective matrix,
+eigenvectors kept as an unevaluated pair ``V + W`` and the residual ``R`` formed in about twice the
+working precision (error-free splitting of the matrix products, Ozaki, Ogita, Oishi, Rump 2012, and
+compensated sums, Ogita, Rump, Oishi 2005), then verified again; the better discs are kept. When ``V`` cannot be verified invertible (``||E||_inf >= 1``: a defective matrix,
 Jordan blocks, rigid-body modes) the enclosure falls back to Gershgorin's discs of ``A`` itself with
 the interval, which is sound and usually wide: the decision it feeds is then inconclusive rather
 than wrong. A Jordan block that ``eig`` resolves into a verified similarity gets discs that are tiny
@@ -36,7 +36,7 @@ without an interval (its eigenvalue is exact) and wide with one (``|Y| F |V|`` i
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,6 +88,25 @@ def _up(x: np.ndarray, n: int) -> np.ndarray:
     return x * (1.0 + _gamma(n)) + _TINY
 
 
+def _complex(re: np.ndarray, im: np.ndarray) -> np.ndarray:
+    out = np.empty(np.broadcast_shapes(re.shape, im.shape), dtype=complex)
+    out.real, out.imag = re, im
+    return out
+
+
+def _mm(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``X @ Y`` through real BLAS products (numpy's stacked complex matmul does not call ``zgemm`` and
+    is ~40 times slower); the error stays below ``sqrt(2) gamma_{n+1} |X| |Y| <= _gamma(n) |X| |Y|``."""
+    xc, yc = np.iscomplexobj(X), np.iscomplexobj(Y)
+    if not (xc or yc):
+        return X @ Y
+    if not xc:
+        return _complex(X @ Y.real, X @ Y.imag)
+    if not yc:
+        return _complex(X.real @ Y, X.imag @ Y)
+    return _complex(X.real @ Y.real - X.imag @ Y.imag, X.real @ Y.imag + X.imag @ Y.real)
+
+
 def _inverse(V: np.ndarray) -> np.ndarray:
     """Approximate inverses of a stack; NaN where LAPACK finds a matrix singular (it need not be
     accurate: ``E = I - Y V`` is bounded rigorously)."""
@@ -108,7 +127,7 @@ def _yr_bound(Y: np.ndarray, R: np.ndarray, err: np.ndarray) -> np.ndarray:
     ``|fl(Y R)| + gamma |Y| |R| + |Y| err``."""
     n = R.shape[-1]
     absY = np.abs(Y)
-    return _up(np.abs(Y @ R) + _gamma(n) * (absY @ np.abs(R)) + absY @ err, n)
+    return _up(np.abs(_mm(Y, R)) + _gamma(n) * (absY @ np.abs(R)) + absY @ err, n)
 
 
 def _neumann(Ebar: np.ndarray, G: np.ndarray) -> np.ndarray:
@@ -134,8 +153,8 @@ def _similarity_bound(A: np.ndarray, F: np.ndarray, lam: np.ndarray, V: np.ndarr
     g = _gamma(n)
     absV, absY = np.abs(V), np.abs(Y)
     with np.errstate(all="ignore"):
-        Ebar = _up(np.abs(np.eye(n) - Y @ V) + g * (absY @ absV), n)
-        R = A @ V - V * lam[:, None, :]
+        Ebar = _up(np.abs(np.eye(n) - _mm(Y, V)) + g * (absY @ absV), n)
+        R = _mm(A, V) - V * lam[:, None, :]
         err = _up(EPS * np.abs(R) + g * (np.abs(A) @ absV + absV * np.abs(lam)[:, None, :])
                   + F @ absV, n)
         return _neumann(Ebar, _yr_bound(Y, R, err))
@@ -156,47 +175,82 @@ def _two_product(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x, al * bl - (((x - ah * bh) - al * bh) - ah * bl)
 
 
-def _dot2(terms: Iterator[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, int]:
-    """Compensated dot product (Ogita, Rump, Oishi, "Accurate sum and dot product", SIAM J. Sci.
-    Comput. 26 (2005), Alg. 5.3), elementwise over arrays: ``|res - sum x y| <= u |sum x y| +
-    gamma_L^2 sum |x| |y|`` for ``L`` terms. Returns ``res``, the floating ``sum |x| |y|`` and ``L``."""
-    x, y = next(terms)
-    p, s = _two_product(x, y)
-    size = np.abs(x) * np.abs(y)
-    count = 1
-    for x, y in terms:
-        h, r = _two_product(x, y)
-        t = p + h                          # TwoSum (Knuth), error-free in any order
+def _sum2(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Compensated sum, elementwise (cascaded TwoSum; Ogita, Rump, Oishi, "Accurate sum and dot
+    product", SIAM J. Sci. Comput. 26 (2005), Alg. 4.4 and Prop. 4.5): ``|res - sum a| <= u |sum a| +
+    gamma_{L-1}^2 sum |a|`` for ``L`` arrays. Returns ``res`` and the bound, rounded up."""
+    p, s, size = arrays[0], np.zeros_like(arrays[0]), np.abs(arrays[0])
+    for a in arrays[1:]:
+        t = p + a                          # TwoSum (Knuth), error-free in any order
         z = t - p
-        q = (p - (t - z)) + (h - z)
-        p, s = t, s + (q + r)
-        size = size + np.abs(x) * np.abs(y)
-        count += 1
-    return p + s, size, count
+        s = s + ((p - (t - z)) + (a - z))
+        p = t
+        size = size + np.abs(a)
+    res = p + s
+    L = len(arrays)
+    g = L * EPS / 2 / (1 - L * EPS / 2)
+    return res, _up(EPS * np.abs(res) + 2 * g * g * size, L)
 
 
-def _pair_residual(A: np.ndarray, V: np.ndarray, W: np.ndarray, c: np.ndarray):
-    """``R = A (V + W) - (V + W) diag(c)`` for the unevaluated pair ``V + W`` by :func:`_dot2` (real
-    and imaginary parts, ``2 n + 4`` terms each), with a rigorous bound of ``|R|``."""
+def _split(X: np.ndarray, axis: int, bits: int) -> tuple[np.ndarray, np.ndarray]:
+    """``X = X1 + X2`` exactly, ``X1`` on the grid ``2^(e - bits)`` of its row (``axis=-1``) or column
+    (``axis=-2``) with ``max |X| < 2^e``, ``|X2| <= 2^(e - bits)`` (Rump, Ogita, Oishi, "Accurate
+    floating-point summation I", SIAM J. Sci. Comput. 31 (2008), ExtractScalar, Lemma 3.3)."""
+    e = np.frexp(np.max(np.abs(X), axis=axis, keepdims=True))[1]
+    sigma = np.ldexp(1.0, e + 53 - bits)
+    X1 = (X + sigma) - sigma
+    return X1, X - X1
+
+
+def _product(A: np.ndarray, X: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """``A X = sum(exact) + P2 + delta`` for real stacks: with ``A = A1 + A21 + A22`` (rows) and ``X =
+    X1 + X21 + X22`` (columns) split twice by :func:`_split`, ``A1 X1``, ``A1 X21``, ``A21 X1`` are
+    exact (every product and partial sum is an integer below ``2^53`` times the unit of its row and
+    column, whatever the order or FMA of the BLAS), ``P2 = fl(A1 X22 + A21 X2 + A22 X)`` is of relative
+    size ``2^(-2 bits)`` and ``|delta| <= err`` (Ozaki, Ogita, Oishi, Rump, "Error-free transformations
+    of matrix multiplication", Numer. Algorithms 59 (2012))."""
+    n = A.shape[-1]
+    bits = (53 - int(np.ceil(np.log2(n + 1)))) // 2 - 1      # n (2^bits + 1)^2 < 2^53
+    A1, A2 = _split(A, -1, bits)
+    A21, A22 = _split(A2, -1, bits)
+    X1, X2 = _split(X, -2, bits)
+    X21, X22 = _split(X2, -2, bits)
+    t = [A1 @ X22, A21 @ X2, A22 @ X]
+    bound = np.abs(A1) @ np.abs(X22) + np.abs(A21) @ np.abs(X2) + np.abs(A22) @ np.abs(X)
+    err = _up(_gamma(n) * bound + EPS * (np.abs(t[0]) + np.abs(t[1]) + np.abs(t[2])), n)
+    return [A1 @ X1, A1 @ X21, A21 @ X1], t[0] + t[1] + t[2], err
+
+
+def _pair_residual(A: np.ndarray, V: np.ndarray, W: np.ndarray | None, c: np.ndarray):
+    """``R = A (V + W) - (V + W) diag(c)`` for the unevaluated pair ``V + W`` (``W`` small or absent)
+    in about twice the working precision (:func:`_product`, :func:`_two_product`, :func:`_sum2`),
+    real and imaginary parts, with a rigorous bound ``err >= |R_true - R|``."""
     n = A.shape[-1]
     cr, ci = c.real[:, None, :], c.imag[:, None, :]
 
-    def terms(real: bool):
-        for X in (V, W):
+    def part(real: bool) -> tuple[np.ndarray, np.ndarray]:
+        exact: list[np.ndarray] = []
+        rounded: list[np.ndarray] = []
+        err = np.zeros(A.shape[:1] + V.shape[1:])
+        for X in (V,) if W is None else (V, W):
             Xr, Xi = X.real, X.imag
-            part = Xr if real else Xi
-            yield from ((A[:, :, l, None], part[:, None, l, :]) for l in range(n))
-            yield from ([(-Xr, cr), (Xi, ci)] if real else [(-Xr, ci), (-Xi, cr)])
-    re, s_re, L = _dot2(terms(True))
-    im, s_im, _ = _dot2(terms(False))
-    gL = L * EPS / 2 / (1 - L * EPS / 2)
-    err = EPS * (np.abs(re) + np.abs(im)) + 2 * gL * gL * (s_re + s_im)
-    return re + 1j * im, _up(err, n)
+            P1, P2, e = _product(A, Xr if real else Xi)
+            exact.extend(P1)
+            rounded.append(P2)
+            err = err + e
+            pairs = [(-Xr, cr), (Xi, ci)] if real else [(-Xr, ci), (-Xi, cr)]
+            for x, y in pairs:
+                exact.extend(_two_product(x, y))
+        res, bound = _sum2(exact + rounded)
+        return res, bound + err
+    re, err_re = part(True)
+    im, err_im = part(False)
+    return re + 1j * im, _up(err_re + err_im, n)
 
 
 def _refined(A: np.ndarray, F: np.ndarray, lam: np.ndarray, V: np.ndarray, Y: np.ndarray):
     """Centers and similarity bound after ``_NEWTON_STEPS`` first-order corrections of the eigenpairs,
-    with the residuals in twice the working precision (:func:`_dot2`).
+    with the residuals in about twice the working precision (:func:`_pair_residual`).
 
     With ``T = Y R``: centers ``c + diag(T)`` and eigenvectors ``(V + W)(I + C)``, ``C_ij = T_ij /
     (c_j - c_i)`` (skipped within clusters), kept as the unevaluated pair ``V + W`` so that the
@@ -208,17 +262,17 @@ def _refined(A: np.ndarray, F: np.ndarray, lam: np.ndarray, V: np.ndarray, Y: np
     W = np.zeros_like(V)
     c = lam
     with np.errstate(all="ignore"):
-        R = _pair_residual(A, V, W, c)[0]
+        R = _pair_residual(A, V, None, c)[0]
         for _ in range(_NEWTON_STEPS):
-            T = Y @ R
+            T = _mm(Y, R)
             gap = c[:, None, :] - c[:, :, None]
             C = np.where(np.abs(T) < 1e-3 * np.abs(gap), T / gap, 0.0)
             C[:, idx, idx] = 0.0
             c = c + np.diagonal(T, axis1=1, axis2=2)
-            W = W + (V @ C + W @ C)
+            W = W + (_mm(V, C) + _mm(W, C))
             R, err = _pair_residual(A, V, W, c)
         absVW, absY = np.abs(V) + np.abs(W), np.abs(Y)
-        Ebar = _up(np.abs(np.eye(n) - Y @ V - Y @ W) + g * (absY @ absVW), n)
+        Ebar = _up(np.abs(np.eye(n) - _mm(Y, V) - _mm(Y, W)) + g * (absY @ absVW), n)
         return c, _neumann(Ebar, _yr_bound(Y, R, err + _up(F @ absVW, n)))
 
 

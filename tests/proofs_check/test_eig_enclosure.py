@@ -176,3 +176,27 @@ def test_grid_check_is_not_green_when_a_larger_margin_is_undecided():
     check = _grid_check("g", "poles-grid", "t", w, np.array([0.5, 2.0, -1.0]),
                         np.array([1e-12, 3.0, 1e-12]), lambda k: {"k": k})
     assert check.status is Status.FAIL and check.evidence["n_undecided"] == 1
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(1, 6), st.integers(0, 60))
+def test_residual_bounds_hold_in_exact_arithmetic(seed, n, decades):
+    """The residual of the refinement and its bound against the exact rational residual."""
+    from fractions import Fraction
+
+    from proofs_check._eig_enclosure import _pair_residual
+
+    rng = np.random.default_rng(seed)
+    scale = 2.0 ** rng.integers(-decades, decades + 1, size=(1, n, n))
+    A = rng.normal(size=(1, n, n)) * scale
+    V = rng.normal(size=(1, n, n)) + 1j * rng.normal(size=(1, n, n))
+    W = 1e-9 * (rng.normal(size=(1, n, n)) + 1j * rng.normal(size=(1, n, n)))
+    c = rng.normal(size=(1, n)) * 2.0 ** rng.integers(-decades, decades + 1, size=(1, n)) + 1j * rng.normal(size=(1, n))
+    R, err = _pair_residual(A, V, W, c)
+    F = Fraction
+    for i in range(n):
+        for j in range(n):
+            vw = [(F(V[0, l, j].real) + F(W[0, l, j].real), F(V[0, l, j].imag) + F(W[0, l, j].imag)) for l in range(n)]
+            re = sum(F(A[0, i, l]) * vw[l][0] for l in range(n)) - (vw[i][0] * F(c[0, j].real) - vw[i][1] * F(c[0, j].imag))
+            im = sum(F(A[0, i, l]) * vw[l][1] for l in range(n)) - (vw[i][0] * F(c[0, j].imag) + vw[i][1] * F(c[0, j].real))
+            d = abs(re - F(R[0, i, j].real)) + abs(im - F(R[0, i, j].imag))
+            assert d <= F(err[0, i, j]), (i, j, float(d), err[0, i, j])
