@@ -182,11 +182,11 @@ def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
     region = (doc["design"].get("region") or {})
     where = ", ".join(f"{k} = {region[k]:g}" for k in _REGION_KEYS if region.get(k) is not None)
     polytope = ("" if statement is None else
-                f" (the corners of the polytope lmifb designs on for {statement}; a controller for the "
-                "physical plants alone is not excluded, only one this method can certify)")
+                f" They are the corners of the polytope lmifb designs on for {statement.rstrip('.')}: a "
+                "controller for the physical plants alone is not excluded, only one this method certifies.")
     scope = (f"Proved: the LMIs of Theorems 1-2 have no common solution for the region {where or '(none)'} "
-             f"at the {len(doc['plant'].get('vertices') or [])} stored plant vertices{polytope} (dual "
-             "certificate checked in exact arithmetic); no controller can be certified by this method for it."
+             f"at the {len(doc['plant'].get('vertices') or [])} stored plant vertices (dual certificate "
+             f"checked in exact arithmetic): no controller can be certified by this method.{polytope}"
              if proved else
              "Not proved: the solver reported infeasibility, but no dual certificate bound to this design "
              "was verified; the design is inconclusive, neither certified nor proved impossible.")

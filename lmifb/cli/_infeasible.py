@@ -83,8 +83,9 @@ def summary(doc: dict[str, Any], out: Path | None) -> str:
 
 
 def write_infeasible(args: Any, exc: BaseException, spec: Any, out: Path, reports: bool,
-                     progress: Progress | None = None) -> int:
-    """Diagnose, certify, render and write the folder of an infeasible design; the exit code."""
+                     progress: Progress | None = None, design: Any = None) -> int:
+    """Diagnose, certify (bound to the parsed ``design`` file, when given), render and write the
+    folder of an infeasible design; the exit code."""
     from lmifb.diagnosis import BUDGET_S, diagnose_infeasibility
 
     timeout = getattr(args, "timeout", None)
@@ -93,7 +94,7 @@ def write_infeasible(args: Any, exc: BaseException, spec: Any, out: Path, report
     with progress.stage("diagnosing the infeasibility (each LMI family and vertex alone, bisection)"):
         diagnosis = diagnose_infeasibility(spec, solver=getattr(args, "solver", None), budget_s=budget)
     with progress.stage("proving the certificates with proofs_check"):
-        doc = certify_infeasible(infeasible_document(spec, exc, diagnosis))
+        doc = certify_infeasible(infeasible_document(spec, exc, diagnosis), design)
     code = exit_code(doc["certificate"]["verdict"])
     written: Path | None = out
     try:

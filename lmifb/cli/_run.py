@@ -239,7 +239,7 @@ def _write_infeasible(args: Any, exc: BaseException, source: str, reports: bool,
     _log(_failure_message(exc, source, getattr(args, "timeout", None)))
     spec = load_design(source)
     out = Path(args.out) if getattr(args, "out", None) else _default_out(spec.name)
-    return _infeasible.write_infeasible(args, exc, spec, out, reports, progress)
+    return _infeasible.write_infeasible(args, exc, spec, out, reports, progress, _design_document(source))
 
 
 def _design_document(source: Any) -> dict[str, Any] | None:
