@@ -173,11 +173,16 @@ def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
     for key in ("design", "plant", "infeasibility"):
         if not isinstance(doc.get(key), dict):
             raise ResultFormatError(f"$.{key}: missing")
-    main = _main_checks(doc)
-    statement = None
-    if design is not None:
-        bound, statement = _design_checks(doc, design)
-        main += bound
+    bound, statement = _design_checks(doc, design) if design is not None else ([], None)
+    if any(c.status is Status.FAIL for c in bound):
+        # not this design's document: nothing it contains is proved for the design (and not tried)
+        main = bound + [Check(id="infeasibility.proof", family="infeasibility", title="the dual certificate "
+                              "proves the design LMIs infeasible", status=Status.INCONCLUSIVE, margin=math.nan,
+                              tolerance=0.0, evidence={"reason": "not attempted: the document is not "
+                                                       "bound to the given design"})]
+        diagnosis: list[Check] = []
+    else:
+        main, diagnosis = _main_checks(doc) + bound, _diagnosis_checks(doc)
     proved = all(c.status is Status.PASS for c in main)
     region = (doc["design"].get("region") or {})
     where = ", ".join(f"{k} = {region[k]:g}" for k in _REGION_KEYS if region.get(k) is not None)
@@ -191,7 +196,7 @@ def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
              "Not proved: the solver reported infeasibility, but no dual certificate bound to this design "
              "was verified; the design is inconclusive, neither certified nor proved impossible.")
     return Certificate(verdict=Verdict.NOT_CERTIFIED if proved else Verdict.INCONCLUSIVE,
-                       checks=tuple(main + _diagnosis_checks(doc)), scope=scope)
+                       checks=tuple(main + diagnosis), scope=scope)
 
 
 __all__ = ["DIAGNOSIS_BUDGET_S", "SCHEMA", "binding_problems", "verify_infeasible"]

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from _cli_helpers import ROOT, mutated, run_cli, write_design
 
+import lmifb.diagnosis
 import lmifb.synthesis
 from lmifb.cli import _outputs
 
@@ -102,6 +103,7 @@ def test_a_tampered_certificate_is_not_proved(proved: tuple, tmp_path: Path, cha
 
 def test_unproved_infeasibility_writes_a_not_certified_folder(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setattr(lmifb.synthesis, "find_certificate", lambda *a, **k: None)
+    monkeypatch.setattr(lmifb.diagnosis, "BUDGET_S", 0.0)       # the design probe only: fast
     design = write_design(tmp_path, mutated("pendulum_position", region=REGION))
     res = run_cli([design, "--out", tmp_path / "out", "--no-pdf", "--no-simulate", "--json"])
     assert res.code == 3, res.err
@@ -136,3 +138,12 @@ def test_swapped_plant_vertices_are_caught_by_the_design_file(proved: tuple, tmp
     design = write_design(tmp_path, mutated("pendulum_position", region=REGION), "design.json")
     res = run_cli(["verify", path, "--design", design, "--json"], verify=False)
     assert res.code == 3 and "consistency.scope-vertices" in res.json()["failed"]
+
+
+def test_a_malformed_infeasible_document_is_bad_input(tmp_path: Path) -> None:
+    path = tmp_path / "results.json"
+    path.write_text(json.dumps({"schema": "lmifb/infeasible/v1", "name": "x"}))
+    res = run_cli(["verify", path], verify=False)
+    assert res.code == 2 and "$.design: missing" in res.err
+    res = run_cli(["report", path], verify=False)
+    assert res.code == 2 and "$.design: missing" in res.err
