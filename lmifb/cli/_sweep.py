@@ -10,6 +10,10 @@ deterministic solver runs on the same document), so ``sweep.json`` is identical 
 timings are printed, never stored. A point whose worker is lost is retried once; a second loss is
 reported as ``lost`` for that point only.
 
+Points that differ only in the region values (alpha, r, theta) re-use one compiled LMI problem per
+worker (DPP, one solve per point, :mod:`lmifb.cli._sweep_reuse`); a re-used point that is not certified
+is designed again from scratch, and that answer stands.
+
 ``--bisect-uncertainty`` adds, for every combination of the other axes, the largest certified
 uncertainty scale ``s`` (every interval ``[c - h, c + h]`` becomes ``[c - s h, c + s h]``) found by
 bisection on ``[0, S]``; certification is not monotone in ``s`` in general, so the result is the
@@ -82,6 +86,16 @@ def scaled_design(design: dict[str, Any], point: dict[str, Any]) -> dict[str, An
     return doc
 
 
+def sweep_tasks(design: dict[str, Any], points: list[dict[str, Any]]) -> list[tuple[int, dict[str, Any], dict[str, Any]]]:
+    """``(index, design, point)`` per point; points that differ from others only in the region values
+    carry their group's reference point (``_reference``): they re-use one compiled problem per worker
+    (:mod:`lmifb.cli._sweep_reuse`)."""
+    from ._sweep_reuse import reference_points
+
+    return [(k, design, p if ref is None else dict(p, _reference=ref))
+            for k, (p, ref) in enumerate(zip(points, reference_points(points), strict=True))]
+
+
 def _maybe_killed(index: int) -> None:
     spec = os.environ.get(_KILL_ENV)
     if not spec:
@@ -100,16 +114,27 @@ def run_point(task: tuple[int, dict[str, Any], dict[str, Any]]) -> dict[str, Any
     from lmifb.design_file import load_design
     from lmifb.pipeline import design as design_or_audit
 
+    from . import _sweep_reuse as _reuse
     from ._outcomes import Outcome, exit_code, outcome_of
     from ._run import certify, simulate_all
 
     doc = scaled_design(design, point)
     row: dict[str, Any] = {"index": index, "point": {k: v for k, v in point.items() if not k.startswith("_")}}
-    try:
-        result = design_or_audit(load_design(doc)).to_json()
+
+    def checked(found: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+        result = found.to_json()
         if point.get("_simulate"):
             result["simulations"] = simulate_all(result)
-        cert = certify(result, doc)
+        return result, certify(result, doc)
+
+    try:
+        spec = load_design(doc)
+        reference = point.get("_reference")
+        reused = _reuse.reused_design(None if reference is None else scaled_design(design, reference), spec)
+        outputs = checked(reused) if reused is not None else None
+        if outputs is None or outputs[1]["verdict"] != "certified":   # the path without re-use
+            outputs = checked(design_or_audit(spec))
+        result, cert = outputs
     except Exception as exc:   # noqa: BLE001 - every failure of a point is that point's outcome
         try:
             outcome = outcome_of(exc)
@@ -263,7 +288,7 @@ def progress_printer(quiet: bool) -> Callable[[int, int], None]:
 
 
 __all__ = ["AXES", "SWEEP_SCHEMA", "SweepUsageError", "parse_range", "run_bisection", "run_point",
-           "run_tasks", "scaled_design", "sweep_points"]
+           "run_tasks", "scaled_design", "sweep_points", "sweep_tasks"]
 
 
 def build_axes(args: Any) -> dict[str, list[Any]]:
@@ -324,7 +349,7 @@ def run_sweep(args: Any) -> int:
         _log(f"lmifb sweep: {exc}")
         return exit_code(Outcome.BAD_INPUT)
     points = [dict(p, _simulate=True) if args.simulate else p for p in sweep_points(axes)] if axes else []
-    tasks = [(k, design, p) for k, p in enumerate(points)]
+    tasks = sweep_tasks(design, points)
     start = time.monotonic()
     show = progress_printer(args.quiet or args.json)
     try:
