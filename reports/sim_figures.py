@@ -144,8 +144,9 @@ def _open_loop_line(ax, t: np.ndarray, signal: np.ndarray | None, dense: bool, l
 def open_loop(result: dict[str, Any], run: dict[str, Any]) -> np.ndarray | None:
     """States of the plant with u = 0 under the run's disturbance, from its initial state.
 
-    Computed here from the plant at the run's ``plant_point`` (:mod:`reports._plant_point`) with
-    :func:`scipy.signal.lsim`: ``x' = A x + H w``. A run that stores the exogenous position
+    Computed here from the plant at the run's ``plant_point`` (:mod:`reports._plant_point`), the
+    drive linearly interpolated between samples (first-order hold, as :func:`scipy.signal.lsim`, without
+    importing scipy.signal): ``x' = A x + H w``. A run that stores the exogenous position
     ``omega`` instead of ``w = omega'`` is integrated as ``x = x~ + H omega``,
     ``x~' = A x~ + A H omega`` (the same system, without differentiating the road). None for a run
     without a disturbance, a nonlinear plant model, or a point that cannot be placed.
@@ -158,19 +159,47 @@ def open_loop(result: dict[str, Any], run: dict[str, Any]) -> np.ndarray | None:
     plant = _plant_point.plant_at(result, run["plant_point"])
     if plant is None:
         return None
-    import scipy.signal
-
     A, H = plant["A"], plant["H"]
     t, x0 = np.asarray(run["t"], dtype=float), np.asarray(run["x"], dtype=float)[:, 0]
     drive = np.asarray(signal, dtype=float)
-    n = A.shape[0]
     shift = run.get("w") is None  # integrate x~ = x - H omega
     B = A @ H if shift else H
     start = x0 - H @ drive[:, 0] if shift else x0
-    system = scipy.signal.StateSpace(A, B, np.eye(n), np.zeros((n, B.shape[1])))
-    _, _, states = scipy.signal.lsim(system, drive.T, t, X0=start)
-    states = np.atleast_2d(states).T if n > 1 else np.atleast_2d(states)
+    states = first_order_hold_response(A, B, drive, t, start)
     return states + H @ drive if shift else states
+
+
+def first_order_hold_response(A: np.ndarray, B: np.ndarray, drive: np.ndarray, t: np.ndarray,
+                              x0: np.ndarray) -> np.ndarray:
+    r"""States (n x T) of ``x' = A x + B u`` from ``x0`` at the times ``t``, ``u`` (m x T) linear between
+    samples: exact per step,
+
+    .. math:: x_{k+1} = \Phi x_k + \Gamma_0 u_k + \Gamma_1 u_{k+1}, \quad
+              \exp\begin{bmatrix} A h & B h & 0 \\ 0 & 0 & I \\ 0 & 0 & 0 \end{bmatrix}
+              = \begin{bmatrix} \Phi & \Gamma_0 + \Gamma_1 & \Gamma_1 \\ & I & I \\ & & I \end{bmatrix}
+
+    with one matrix exponential per distinct step ``h`` (one on a uniform grid, up to rounding)."""
+    from scipy.linalg import expm
+
+    n, m = B.shape
+    out = np.empty((n, t.size))
+    out[:, 0] = x0
+    steps = np.diff(t)
+    span = max(float(t[-1] - t[0]), 1e-300) if t.size > 1 else 1.0
+    keys = np.round(steps / span * 1e15)
+    maps = {}
+    for key in np.unique(keys):
+        h = float(steps[np.argmax(keys == key)])
+        M = np.zeros((n + 2 * m, n + 2 * m))
+        M[:n, :n], M[:n, n:n + m], M[n:n + m, n + m:] = A * h, B * h, np.eye(m)
+        E = expm(M)
+        maps[key] = (E[:n, :n], E[:n, n:n + m] - E[:n, n + m:], E[:n, n + m:])
+    x = np.asarray(x0, dtype=float)
+    for k, key in enumerate(keys):
+        phi, gamma0, gamma1 = maps[key]
+        x = phi @ x + gamma0 @ drive[:, k] + gamma1 @ drive[:, k + 1]
+        out[:, k + 1] = x
+    return out
 
 
 def _group_label(result: dict[str, Any], rows: range, title: str) -> str:

@@ -33,14 +33,10 @@ def split_traces(doc: dict[str, Any]) -> tuple[dict[str, Any], bytes | None]:
     arrays: dict[str, np.ndarray] = {}
     slim_runs, keys_of = [], []
     for i, run in enumerate(runs):
-        slim, keys = copy.deepcopy(run), []
-        for field in TRACE_FIELDS:
-            value = _pop(slim, field)
-            if value is not None:
-                arrays[f"{i}/{field}"] = np.asarray(value, dtype=float)
-                keys.append(f"{i}/{field}")
-        if slim.get("design_loop") == {}:
-            del slim["design_loop"]
+        slim, traces = _slim(run)
+        keys = [f"{i}/{field}" for field in TRACE_FIELDS if field in traces]
+        arrays.update({f"{i}/{field}": np.asarray(traces[field], dtype=float) for field in TRACE_FIELDS
+                       if field in traces})
         slim_runs.append(slim)
         keys_of.append(keys)
     buffer = io.BytesIO()
@@ -54,11 +50,23 @@ def split_traces(doc: dict[str, Any]) -> tuple[dict[str, Any], bytes | None]:
     return {**doc, "simulations": slim_runs}, blob
 
 
-def _pop(run: dict[str, Any], dotted: str) -> Any:
-    *parents, leaf = dotted.split(".")
-    target: Any = run
-    for part in parents:
-        target = target.get(part) if isinstance(target, dict) else None
-    if not isinstance(target, dict) or target.get(leaf) is None:
-        return None
-    return target.pop(leaf)
+def _slim(run: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(run without its non-null trace fields, {dotted field: trace})``; the rest is copied (deep),
+    the traces are not (they are the bulk of the document and only read)."""
+    slim: dict[str, Any] = {}
+    traces: dict[str, Any] = {}
+    for key, value in run.items():
+        if key == "design_loop" and isinstance(value, dict):
+            inner = {}
+            for leaf, item in value.items():
+                if f"{key}.{leaf}" in TRACE_FIELDS and item is not None:
+                    traces[f"{key}.{leaf}"] = item
+                else:
+                    inner[leaf] = copy.deepcopy(item)
+            if inner:                      # an emptied design_loop is dropped
+                slim[key] = inner
+        elif key in TRACE_FIELDS and value is not None:
+            traces[key] = value
+        else:
+            slim[key] = copy.deepcopy(value)
+    return slim, traces

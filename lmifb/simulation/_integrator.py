@@ -89,11 +89,13 @@ class ControllerData:
 
 @dataclass(frozen=True)
 class Segment:
-    """A time interval without jumps: the disturbance restricted to it."""
+    """A time interval without jumps: the disturbance restricted to it (``constant``: its value when
+    the disturbance is constant on the interval, which lets a linear loop be propagated exactly)."""
 
     a: float
     b: float
     signal: SignalFn
+    constant: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -206,13 +208,72 @@ def open_loop_rhs(setup: LoopSetup) -> Callable[[float, np.ndarray, SignalFn], n
     return rhs
 
 
+def linear_form(rhs, dim: int, p: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(F, G)`` with ``rhs(t, y, s) = F y + G s(t)`` for a loop that is affine in its state and in
+    the disturbance (linear plant, no saturation): the right-hand side itself, probed at unit vectors,
+    so the loop equations are written once (above) and only evaluated here."""
+    def constant(value: np.ndarray) -> SignalFn:
+        return lambda t: value
+
+    zero_y, zero_s = np.zeros(dim), np.zeros(p)
+    base = rhs(0.0, zero_y, constant(zero_s))
+    F = np.column_stack([rhs(0.0, e, constant(zero_s)) - base for e in np.eye(dim)]) if dim else np.zeros((0, 0))
+    G = np.column_stack([rhs(0.0, zero_y, constant(e)) - base for e in np.eye(p)]) if p else np.zeros((dim, 0))
+    return F.reshape(dim, dim), G.reshape(dim, p)
+
+
+def _propagate_constant(F: np.ndarray, g: np.ndarray, y: np.ndarray, a: float, times: np.ndarray
+                        ) -> np.ndarray:
+    """Exact samples of ``y' = F y + g`` (``g`` constant) from ``y(a)`` at increasing ``times``:
+    ``[y(t+h); 1] = expm([[F, g], [0, 0]] h) [y(t); 1]``, one matrix exponential per distinct step
+    (a uniform grid has one, up to rounding of its times, merged at 1e-15 of the span)."""
+    from scipy.linalg import expm
+
+    dim = y.size
+    Z = np.zeros((dim + 1, dim + 1))
+    Z[:dim, :dim], Z[:dim, dim] = F, g
+    steps = np.diff(np.concatenate([[a], times]))
+    span = max(float(times[-1] - a), 1e-300) if times.size else 1.0
+    keys = np.round(steps / span * 1e15)
+    maps = {key: expm(Z * steps[np.argmax(keys == key)]) for key in np.unique(keys)}
+    out, state = np.empty((dim, times.size)), np.append(y, 1.0)
+    for j, key in enumerate(keys):
+        state = maps[key] @ state
+        out[:, j] = state[:dim]
+    return out
+
+
+def _segment_samples(rhs, linear, y: np.ndarray, seg: Segment, t_eval: np.ndarray) -> np.ndarray:
+    """``y`` at ``t_eval`` (the last one is ``seg.b``) on one segment: exactly for a linear loop and a
+    constant disturbance, else by ``solve_ivp`` (with the Jacobian ``F`` for a linear loop)."""
+    if linear is not None and seg.constant is not None:
+        F, G = linear
+        return _propagate_constant(F, G @ seg.constant, y, seg.a, t_eval)
+    if linear is not None:
+        F, G = linear
+
+        def fun(t: float, state: np.ndarray, s: SignalFn = seg.signal) -> np.ndarray:
+            return F @ state + G @ s(t)
+
+        sol = solve_ivp(fun, (seg.a, seg.b), y, method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL,
+                        jac=lambda t, state: F)
+    else:
+        sol = solve_ivp(lambda t, state, s=seg.signal: rhs(t, state, s), (seg.a, seg.b), y,
+                        method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL)
+    if not sol.success:
+        raise SolverError(f"ODE integration failed on [{seg.a:g}, {seg.b:g}] s: {sol.message}",
+                          status="ode-failed")
+    return sol.y
+
+
 def integrate(rhs, y0: np.ndarray, segments: list[Segment], grid: np.ndarray,
-              include_end: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              include_end: bool, linear: tuple[np.ndarray, np.ndarray] | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integrate segment by segment (jumps fall on boundaries), sampling at the ``grid`` points.
 
     A grid point on a boundary belongs to the later segment (right limit); the end point of the last
-    segment is sampled only if ``include_end``. Returns ``(samples (dim x T), segment index per sample,
-    final state)``.
+    segment is sampled only if ``include_end``. ``linear``: the loop's :func:`linear_form`, when it is
+    affine. Returns ``(samples (dim x T), segment index per sample, final state)``.
     """
     y, blocks, owners = np.asarray(y0, dtype=float), [], []
     for k, seg in enumerate(segments):
@@ -220,13 +281,9 @@ def integrate(rhs, y0: np.ndarray, segments: list[Segment], grid: np.ndarray,
         inside = (grid >= seg.a) & ((grid <= seg.b) if last else (grid < seg.b))
         points = grid[inside]
         t_eval = points if points.size and points[-1] >= seg.b else np.append(points, seg.b)
-        sol = solve_ivp(lambda t, state, s=seg.signal: rhs(t, state, s), (seg.a, seg.b), y,
-                        method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL)
-        if not sol.success:
-            raise SolverError(f"ODE integration failed on [{seg.a:g}, {seg.b:g}] s: {sol.message}",
-                              status="ode-failed")
-        y = sol.y[:, -1]
-        blocks.append(sol.y[:, : points.size])
+        samples = _segment_samples(rhs, linear, y, seg, t_eval)
+        y = samples[:, -1]
+        blocks.append(samples[:, : points.size])
         owners.append(np.full(points.size, k))
     dim = np.asarray(y0).size
     samples = np.hstack(blocks) if blocks else np.zeros((dim, 0))

@@ -75,7 +75,7 @@ class Signal:
     def on_segment(self, a: float, b: float) -> Callable[[Any], np.ndarray]:
         """The signal restricted to ``[a, b]``; jumps are taken from the segment's interior."""
         if not self.piecewise_constant:
-            return self.value
+            return self._smooth()
         constant = self.value(0.5 * (a + b))
 
         def segment_value(t: Any) -> np.ndarray:
@@ -84,6 +84,32 @@ class Signal:
             return np.repeat(constant[:, None], np.size(t), axis=1)
 
         return segment_value
+
+    def _smooth(self) -> Callable[[Any], np.ndarray]:
+        """:meth:`value` with a scalar fast path (an ODE solver asks for one time at a time, tens of
+        thousands of times per run); arrays of times go through :meth:`value` itself."""
+        if self.kind not in ("sine", "chirp"):
+            return self.value
+        amplitude, value = _vector(self.spec["amplitude"], self.p), self.value
+        if self.kind == "sine":
+            omega = 2.0 * math.pi * float(self.spec["frequency"])
+
+            def phase(t: float) -> float:
+                return omega * t
+        else:
+            f0, f1, span = (float(self.spec[k]) for k in ("f0", "f1", "duration"))
+
+            def phase(t: float) -> float:     # as _chirp_phase, for one time
+                inside = min(t, span)
+                return 2.0 * math.pi * (f0 * inside + 0.5 * (f1 - f0) * inside * inside / span
+                                        + f1 * max(t - span, 0.0))
+
+        def smooth_value(t: Any) -> np.ndarray:
+            if isinstance(t, float):
+                return amplitude * math.sin(phase(t))
+            return value(t)
+
+        return smooth_value
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
         p, spec = self.p, self.spec

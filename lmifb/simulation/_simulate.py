@@ -84,7 +84,9 @@ def _segments(signal: Signal, duration: float, start: float) -> list[loops.Segme
     for c in cuts[1:]:
         if c - merged[-1] > 1e-12 * max(1.0, duration):
             merged.append(c)
-    return [loops.Segment(a, b, signal.on_segment(a, b)) for a, b in zip(merged, merged[1:], strict=False)]
+    return [loops.Segment(a, b, signal.on_segment(a, b),
+                          signal.value(0.5 * (a + b)) if signal.piecewise_constant else None)
+            for a, b in zip(merged, merged[1:], strict=False)]
 
 
 def _initial_controller(setup: loops.LoopSetup, x: np.ndarray, omega: np.ndarray, rule: str):
@@ -115,6 +117,23 @@ def _signals_at(setup, segments, owners, t, states) -> tuple[np.ndarray, np.ndar
     return states[states.shape[0] - setup.plant.p:], signal
 
 
+def _both_loops(setup, y_real0, y_design0, segments, grid):
+    """Samples of the realized and the design loop, integrated together, once, as one system (each
+    loop keeps its own equations, so their difference still measures the equivalence). Without
+    saturation on a linear plant both are linear, and the system is passed on in its linear form."""
+    real_rhs, design_rhs = loops.realized_rhs(setup), loops.design_rhs(setup)
+    split = y_real0.size
+
+    def both_rhs(t, y, signal):
+        return np.concatenate([real_rhs(t, y[:split], signal), design_rhs(t, y[split:], signal)])
+
+    y0 = np.concatenate([y_real0, y_design0])
+    affine = setup.plant.linear and setup.u_max is None
+    linear = loops.linear_form(both_rhs, y0.size, setup.plant.p) if affine else None
+    both, owners, _ = loops.integrate(both_rhs, y0, segments, grid, True, linear)
+    return both[:split], both[split:], owners
+
+
 def _closed_loop(setup, rule, y_open_end, segments, grid):
     """Integrate both loops from the switch-on instant; returns the physical samples of each."""
     n, ctrl = setup.plant.n, setup.ctrl
@@ -126,8 +145,7 @@ def _closed_loop(setup, rule, y_open_end, segments, grid):
     xi_stored = xi0 - loops.controller_shift(setup) @ omega0
     y_real0 = np.concatenate([y_open_end[:n], xi_stored] + tail)
     y_design0 = np.concatenate([y_open_end[:n], c0] + tail)
-    real, owners, _ = loops.integrate(loops.realized_rhs(setup), y_real0, segments, grid, True)
-    design, _, _ = loops.integrate(loops.design_rhs(setup), y_design0, segments, grid, True)
+    real, design, owners = _both_loops(setup, y_real0, y_design0, segments, grid)
     t = grid[grid >= first.a]
     omega, w = _signals_at(setup, segments, owners, t, real)
     x_real = real[:n] + setup.plant.shift @ omega
@@ -150,7 +168,9 @@ def _open_loop(setup, segments, grid, x0, first):
     y0 = np.concatenate([x0 - setup.plant.shift @ omega0] if setup.position_mode else [x0, np.zeros(p)])
     if not segments:
         return None, y0
-    states, owners, y_end = loops.integrate(loops.open_loop_rhs(setup), y0, segments, grid, False)
+    rhs = loops.open_loop_rhs(setup)
+    linear = loops.linear_form(rhs, y0.size, p) if setup.plant.linear else None   # u = 0: linear
+    states, owners, y_end = loops.integrate(rhs, y0, segments, grid, False, linear)
     t = grid[grid < segments[-1].b]
     omega, w = _signals_at(setup, segments, owners, t, states)
     return {"t": t, "x": states[: setup.plant.n] + setup.plant.shift @ omega, "omega": omega, "w": w}, y_end
@@ -173,7 +193,22 @@ def _join(setup, open_part, closed) -> dict[str, np.ndarray]:
 
 
 def _rows(array: np.ndarray) -> list[list[float]]:
-    return [[float(f"{v:.{DIGITS}g}") for v in row] for row in np.atleast_2d(array)]
+    """``float(f"{v:.10g}")`` of every entry, vectorized: ``round(v 10^k) / 10^k`` with ``k`` fixing 10
+    significant digits is the same double whenever ``10^|k|`` is exact (``|k| <= 22``); other entries
+    (and non-finite ones) are formatted one by one."""
+    values = np.atleast_2d(np.asarray(array, dtype=float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = (DIGITS - 1) - np.floor(np.log10(np.abs(values)))
+    plain = np.isfinite(k) & (np.abs(k) <= 22)
+    k = np.where(plain, k, 0.0)
+    scale = 10.0 ** np.abs(k)
+    rounded = np.where(k >= 0, np.round(values * np.where(k >= 0, scale, 1.0)) / np.where(k >= 0, scale, 1.0),
+                       np.round(values / scale) * scale)
+    rounded = np.where(values == 0.0, values, rounded)
+    out = rounded.tolist()
+    for i, j in zip(*np.nonzero(~plain & (values != 0.0)), strict=True):
+        out[i][j] = float(f"{values[i, j]:.{DIGITS}g}")
+    return out
 
 
 def _absolute_positions(setup, data) -> list[list[float]] | None:
