@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 
 from ._check import Check, Status, classify
 from ._data import Region, ResultData, Vertex
@@ -49,25 +48,61 @@ def region_margin(eigs: np.ndarray, region: Region) -> np.ndarray:
     return margin
 
 
+_SFMIN = float(np.finfo(float).tiny) / EPS * 2.0   # LAPACK gebal's sfmin2 and sfmax2
+_SFMAX = 1.0 / _SFMIN
+
+
+def _balance_scales(A: np.ndarray) -> np.ndarray:
+    """Powers of two ``s`` (``(k, n)``) of LAPACK ``dgebal`` without permutation, every loop of the
+    stack at once: for each index in turn, the power of two that brings the 2-norms of its column
+    and row within a factor 2, applied when it reduces their sum by 5 %, until no index changes."""
+    k, n, _ = A.shape
+    A = A.copy()
+    s = np.ones((k, n))
+    for _ in range(100):
+        changed = False
+        for i in range(n):
+            c, r = np.linalg.norm(A[:, :, i], axis=1), np.linalg.norm(A[:, i, :], axis=1)
+            ca, ra = np.abs(A[:, :, i]).max(axis=1), np.abs(A[:, i, :]).max(axis=1)
+            f = np.ones(k)
+            live = (c > 0) & (r > 0)
+            for _ in range(2200):                   # f *= 2 while c < r / 2, f /= 2 while c / 2 >= r
+                cf, rf = c * f, r / f
+                up = (live & (cf < rf / 2) & (np.maximum(f, np.maximum(cf, ca * f)) < _SFMAX)
+                      & (np.minimum(rf / 2, ra / f) > _SFMIN))
+                down = (live & ~up & (cf / 2 >= rf) & (np.maximum(rf, ra / f) < _SFMAX)
+                        & (np.minimum(np.minimum(f, cf / 2), ca * f) > _SFMIN))
+                if not (up.any() or down.any()):
+                    break
+                f = np.where(up, f * 2, np.where(down, f / 2, f))
+            si = s[:, i]
+            apply = (live & (c * f + r / f < 0.95 * (c + r))
+                     & ~((f < 1) & (si < 1) & (f * si <= _SFMIN / 2))
+                     & ~((f > 1) & (si > 1) & (si >= _SFMAX * 2 / f)))
+            if apply.any():
+                changed = True
+                g = np.where(apply, f, 1.0)
+                s *= np.where(np.arange(n) == i, g[:, None], 1.0)
+                A[:, i, :] /= g[:, None]
+                A[:, :, i] *= g[:, None]
+        if not changed:
+            break
+    return s
+
+
 def balanced(Acl: np.ndarray, forming: np.ndarray | None = None
              ) -> tuple[np.ndarray, np.ndarray | None]:
     """``D^-1 A D`` for every loop of the stack, ``D`` a diagonal of powers of two (LAPACK's balancing
-    without permutation): a similarity, exact in floating point, so the eigenvalues are those of the
-    loop itself; an entrywise error bound ``F`` becomes ``D^-1 F D`` exactly. A change of units of the
-    plant is such a similarity, so margins and tolerances computed on balanced loops do not depend on
-    the units (issue 10.3)."""
-    out = np.empty_like(Acl)
-    fout = None if forming is None else np.empty_like(forming)
-    for k in range(Acl.shape[0]):
-        if not np.all(np.isfinite(Acl[k])):
-            out[k] = Acl[k]
-            if fout is not None and forming is not None:
-                fout[k] = forming[k]
-            continue
-        _, (s, _) = scipy.linalg.matrix_balance(Acl[k], permute=False, separate=True)
-        out[k] = Acl[k] / s[:, None] * s[None, :]
-        if fout is not None and forming is not None:
-            fout[k] = forming[k] / s[:, None] * s[None, :]
+    without permutation, :func:`_balance_scales`): a similarity, exact in floating point, so the
+    eigenvalues are those of the loop itself; an entrywise error bound ``F`` becomes ``D^-1 F D``
+    exactly. A change of units of the plant is such a similarity, so margins and tolerances computed
+    on balanced loops do not depend on the units (issue 10.3). Non-finite loops are left as they are."""
+    finite = np.all(np.isfinite(Acl), axis=(1, 2))
+    s = np.ones(Acl.shape[:2])
+    if finite.any():
+        s[finite] = _balance_scales(Acl[finite])
+    out = Acl / s[:, :, None] * s[:, None, :]
+    fout = None if forming is None else forming / s[:, :, None] * s[:, None, :]
     return out, fout
 
 
