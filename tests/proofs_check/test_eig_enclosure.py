@@ -200,3 +200,21 @@ def test_residual_bounds_hold_in_exact_arithmetic(seed, n, decades):
             im = sum(F(A[0, i, l]) * vw[l][1] for l in range(n)) - (vw[i][0] * F(c[0, j].imag) + vw[i][1] * F(c[0, j].real))
             d = abs(re - F(R[0, i, j].real)) + abs(im - F(R[0, i, j].imag))
             assert d <= F(err[0, i, j]), (i, j, float(d), err[0, i, j])
+
+
+def test_stack_balancing_is_lapacks():
+    """The vectorized power-of-two balancing gives LAPACK's (scipy's matrix_balance) diagonal."""
+    import scipy.linalg
+
+    from proofs_check.poles import _balance_scales, balanced
+
+    rng = np.random.default_rng(5)
+    units = 2.0 ** rng.integers(-30, 30, size=6)
+    A = rng.normal(size=(50, 6, 6)) * units[None, :, None] / units[None, None, :]
+    A[:10, 2, :] *= 1e-9
+    A[10:20, :, 3] = 0.0
+    expected = np.stack([scipy.linalg.matrix_balance(a, permute=False, separate=True)[1][0] for a in A])
+    assert np.array_equal(_balance_scales(A), expected)
+    A[0, 0, 0] = np.nan
+    out, _ = balanced(A)
+    assert np.isnan(out[0, 0, 0]) and np.array_equal(out[1], A[1] / expected[1][:, None] * expected[1][None, :])
