@@ -72,7 +72,8 @@ def _polished_bound(ev: _Evaluator, w: float, want: float):
     maximum to the resolution of the direct evaluation (the modal form that located it may be some
     ulps off on a sharp peak); the bound is computed once, at the best point (any frequency gives a
     lower bound). Returns (lower bound, sigma_max, relative error bound, frequency)."""
-    if not math.isfinite(w) or ev.n == 0:
+    if not math.isfinite(w) or ev.n == 0 or ev.modal_error <= 0.05 * want:
+        # (the modal form is then good to 0.05 want near the peak: polishing could not gain more)
         return (*_lower_bound(ev, w, want), w)
     scale = float(_search_scale(ev, np.array([w]))[0])
     best_w, best_f = w, -math.inf

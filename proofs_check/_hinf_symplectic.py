@@ -70,7 +70,7 @@ def _call(a, qg, wr, wi, dwork, ldwork: int) -> int:
     ilo, info = ctypes.c_int(0), ctypes.c_int(0)
     ld = ctypes.byref(ctypes.c_int(max(n, 1)))
     one = ctypes.byref(ctypes.c_int(1))
-    ptr = [x.ctypes.data_as(ctypes.c_void_p) for x in (a, qg, t, dummy, wr, wi, scale, dwork)]
+    ptr = [ctypes.c_void_p(x.ctypes.data) for x in (a, qg, t, dummy, wr, wi, scale, dwork)]
     length = ctypes.c_size_t(1)     # gfortran passes the length of each CHARACTER argument last
     _load()(b"N", b"E", b"N", b"N", ctypes.byref(ctypes.c_int(n)), ptr[0], ld, ptr[1], ld, ptr[2], ld,
             ptr[3], one, ptr[3], one, ptr[3], one, ptr[3], one, ptr[4], ptr[5], ctypes.byref(ilo),
