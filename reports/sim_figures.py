@@ -103,12 +103,26 @@ def thinned(t: np.ndarray, signal: np.ndarray, buckets: int = _BUCKETS
     if signal.size <= 2 * buckets:
         return t, signal
     edges = np.linspace(0, signal.size, buckets + 1).astype(int)
-    keep = []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        low, high = a + int(np.argmin(signal[a:b])), a + int(np.argmax(signal[a:b]))
-        keep.extend(sorted((low, high)))
-    index = np.asarray(keep)
+    if not np.all(np.isfinite(signal)):      # argmin/argmax semantics with NaN: bucket by bucket
+        keep = []
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            low, high = a + int(np.argmin(signal[a:b])), a + int(np.argmax(signal[a:b]))
+            keep.extend(sorted((low, high)))
+        index = np.asarray(keep)
+        return t[index], signal[index]
+    low, high = _first_index_of(signal, edges, np.minimum), _first_index_of(signal, edges, np.maximum)
+    index = np.column_stack([np.minimum(low, high), np.maximum(low, high)]).ravel()
     return t[index], signal[index]
+
+
+def _first_index_of(signal: np.ndarray, edges: np.ndarray, extreme: np.ufunc) -> np.ndarray:
+    """Per bucket ``[edges[k], edges[k + 1])``, the first index of its minimum or maximum (what
+    ``argmin`` / ``argmax`` return), for all buckets at once."""
+    values = extreme.reduceat(signal, edges[:-1])
+    bucket = np.repeat(np.arange(edges.size - 1), np.diff(edges))
+    hits = np.flatnonzero(signal == values[bucket])
+    _, first = np.unique(bucket[hits], return_index=True)
+    return hits[first]
 
 
 def _line(ax, t: np.ndarray, signal: np.ndarray, **style: Any) -> Any:
@@ -185,6 +199,14 @@ def first_order_hold_response(A: np.ndarray, B: np.ndarray, drive: np.ndarray, t
     out = np.empty((n, t.size))
     out[:, 0] = x0
     steps = np.diff(t)
+    if steps.size and np.allclose(steps, steps.mean(), rtol=1e-9, atol=0.0):
+        M = np.zeros((n + 2 * m, n + 2 * m))
+        h = float(steps.mean())
+        M[:n, :n], M[:n, n:n + m], M[n:n + m, n + m:] = A * h, B * h, np.eye(m)
+        E = expm(M)
+        gamma1 = E[:n, n + m:]
+        forced = (E[:n, n:n + m] - gamma1) @ drive[:, :-1] + gamma1 @ drive[:, 1:]
+        return _linear_scan(E[:n, :n], np.column_stack([x0, forced]))
     span = max(float(t[-1] - t[0]), 1e-300) if t.size > 1 else 1.0
     keys = np.round(steps / span * 1e15)
     maps = {}
@@ -200,6 +222,18 @@ def first_order_hold_response(A: np.ndarray, B: np.ndarray, drive: np.ndarray, t
         x = phi @ x + gamma0 @ drive[:, k] + gamma1 @ drive[:, k + 1]
         out[:, k + 1] = x
     return out
+
+
+def _linear_scan(phi: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``x_k = sum_{j <= k} phi^(k - j) z_j`` for every column ``k`` (``x_{k+1} = phi x_k + z_{k+1}``,
+    ``x_0 = z_0``), by doubling: ``ceil(log2 T)`` vectorized passes instead of ``T`` Python steps."""
+    x, power, span = z.copy(), phi, 1
+    while True:
+        x[:, span:] = x[:, span:] + power @ x[:, :-span]
+        span *= 2
+        if span >= x.shape[1]:
+            return x
+        power = power @ power
 
 
 def _group_label(result: dict[str, Any], rows: range, title: str) -> str:
