@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 _ROUTINE: list[Any] = []          # [] not looked up yet, [None] unavailable, [function] loaded
-_WORKSPACE: dict[int, np.ndarray] = {}
+_WORKSPACE: dict[int, int] = {}   # LDWORK by order (a fresh DWORK per call: the call releases the GIL)
 
 
 def _load() -> Any:
@@ -50,10 +50,11 @@ def available() -> bool:
 
 
 def _workspace(n: int) -> np.ndarray:
-    """``DWORK`` of the blocked optimum (workspace query, once per order)."""
+    """A fresh ``DWORK`` of the blocked optimum (the size from one workspace query per order), so
+    that concurrent calls from threads never share one."""
     if n not in _WORKSPACE:
-        _WORKSPACE[n] = np.zeros(max(2, 7 * n + n * n, _optimal_workspace(n)))
-    return _WORKSPACE[n]
+        _WORKSPACE[n] = max(2, 7 * n + n * n, _optimal_workspace(n))
+    return np.zeros(_WORKSPACE[n])
 
 
 def _optimal_workspace(n: int) -> int:

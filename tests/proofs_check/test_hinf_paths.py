@@ -176,3 +176,16 @@ def test_many_norms_with_unrelated_neighbours():
                mass_chain(3, 1e-5, 1e-2), random_stable(10, 1, 9, True)]
     for h, system in zip(hinf.hinf_norm_many(systems), systems, strict=True):
         assert_bracket(h, reference_norm(*system), 1e-9)
+
+
+def test_structured_eigenvalues_from_concurrent_threads():
+    """ctypes releases the GIL during MB03XD: threads must not share its workspace."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    systems = [random_stable(40, 2, seed) for seed in range(6)]
+    blocks = [(A, B @ B.T, -C.T @ C) for A, B, C, _ in systems]
+    alone = [symplectic.hamiltonian_eigenvalues(*b)[0] for b in blocks]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(lambda b: symplectic.hamiltonian_eigenvalues(*b)[0], blocks * 4))
+    for k, lam in enumerate(together):
+        np.testing.assert_array_equal(lam, alone[k % len(blocks)])
