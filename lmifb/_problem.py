@@ -25,6 +25,7 @@ from typing import Any, cast
 import numpy as np
 import scipy.linalg
 
+from ._sdpa import SdpaRun, solve_sdpa
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
 from .lmis.input_limits import InputLimitSet
 from .lmis.input_limits import constraints as input_limit_constraints
@@ -284,19 +285,40 @@ class LmiProblem:
         opts = _solver_options(solver, timeout_s)
         t0 = time.perf_counter()
         solve_time = 0.0
+        self.solver_note: str | None = None
         try:
             with warnings.catch_warnings():   # "inaccurate" is handled through the status
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver=solver, **opts)
+                if solver == "SDPA":
+                    sdpa = solve_sdpa(self.problem, opts)
+                else:
+                    self.problem.solve(solver=solver, **opts)
         except cp.error.SolverError as exc:
             return RawSolution(f"solver_error: {exc}", None, None, None, None,
                                time.perf_counter() - t0, 0.0, solver)
-        solve_time = _stat_time(self.problem)
         status, value = self.problem.status, self.problem.value
-        if status == "optimal" and backoff > 0 and self.X.value is not None:
+        if solver == "SDPA":
+            solve_time, status = sdpa.wall_s, self._sdpa_status(sdpa, status)
+        else:
+            solve_time = _stat_time(self.problem)
+        # SDPA solves no exponential cone (the log-det centre): its phase-1 point stands
+        if status == "optimal" and backoff > 0 and self.X.value is not None and solver != "SDPA":
             solve_time += self._centre(value, backoff, solver, opts)
         total = time.perf_counter() - t0
         return self._unscaled(status, solve_time, max(total - solve_time, 0.0), solver, value)
+
+    def _sdpa_status(self, run: SdpaRun, status: str) -> str:
+        """cvxpy's status, or ``optimal`` for an SDPA stop short of ``pdOPT`` that is within
+        :data:`lmifb._sdpa.GAP_TOLERANCE` of the dual bound and satisfies every LMI margin here (the
+        synthesis self-check and proofs_check judge it again); ``solver_note`` says which it was."""
+        if status != "optimal_inaccurate" or not run.near_optimal() or self.X.value is None:
+            self.solver_note = None if status == "optimal" else run.describe()
+            return status
+        if not self._margins_hold():
+            self.solver_note = run.describe() + "; an LMI margin is violated at its point"
+            return status
+        self.solver_note = run.describe() + "; accepted as optimal to that gap (every LMI margin holds)"
+        return "optimal"
 
     def _centre_problem(self, cp: Any) -> Any:
         """Phase 2, the analytic centre: maximize ``sum log det(-L_k) + log det(X)`` with the
@@ -379,6 +401,12 @@ def _solver_options(solver: str, timeout_s: float | None) -> dict[str, Any]:
         if timeout_s:
             opts["time_limit"] = float(timeout_s)
         return opts
+    if solver == "SDPA":
+        # the "fast" parameters of the SDPA manual (betaStar, betaBar, gammaStar): on the chain H-inf
+        # LMIs they stop within 2e-3 of the dual bound where the defaults stop at a gap of 0.2-0.3
+        # (benchmarks/NOTES.md). SDPA has no time limit; one thread, the machine is shared.
+        return {"maxIteration": 100, "betaStar": 0.01, "betaBar": 0.02, "gammaStar": 0.95,
+                "epsilonStar": 1e-7, "epsilonDash": 1e-7, "numThreads": 1, "print": "no"}
     if solver == "SCS":
         # SCS is the fallback: first-order, rarely accurate enough to certify, so it gets a bounded
         # effort (at most 30 s, or the caller's timeout) rather than the 20-60 s it can spend.

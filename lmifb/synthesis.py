@@ -29,6 +29,7 @@ from ._problem import (
     riccati_transform,
     state_scaling,
 )
+from ._solver_choice import order_note, solver_order
 from .augment import augment
 from .errors import DesignFileError, InfeasibleError, SolverError
 from .lmis import alpha_blocks, hinf_blocks, radius_blocks, theta_blocks
@@ -76,13 +77,19 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     timeout = timeout_s or spec.solver.timeout_s
     note = None
     if problem is None:
-        problem, raw = _solve_rescaled(spec, design_vertices, families, name, timeout)
-        if solver is None and name == "CLARABEL" and raw.status not in _INFEASIBLE | {"optimal"}:
-            # Clarabel's NumericalError / inaccurate: SCS is the fallback (its answer is self-checked
-            # and certified like any other; an inaccurate SCS answer is still inconclusive).
-            first_status = raw.status
-            problem, raw = _solve_rescaled(spec, design_vertices, families, "SCS", timeout)
-            name, note = "SCS", f"fallback after CLARABEL returned '{first_status[:120]}'"
+        # the solver order (lmifb/_solver_choice.py): SDPA when installed, Clarabel, SCS last; every
+        # answer is self-checked and certified like any other, an inaccurate one stays inconclusive
+        n_aug = design_vertices[0].A.shape[0]
+        order, failures = solver_order(solver, name, n_aug), []
+        for name in order:
+            problem, raw = _solve_rescaled(spec, design_vertices, families, name, timeout)
+            if raw.status == "optimal" or (raw.status in _INFEASIBLE and name != "SDPA"):
+                break                 # Clarabel's infeasible: the dual certificate is looked for below
+            failures.append(f"{name} returned '{raw.status[:120]}'")
+        assert problem is not None                    # order is never empty
+        notes = (order_note(order, name, failures[:len(order) - 1], n_aug),
+                 getattr(problem, "solver_note", None))
+        note = "; ".join(x for x in notes if x) or None
     else:
         raw = problem.solve(spec.region, name, timeout)
     _raise_for_status(raw, spec, design_vertices, families, name, getattr(problem, "t", None))
@@ -321,6 +328,6 @@ def _solver_version(name: str) -> str:
         from importlib.metadata import version
 
         return version({"CLARABEL": "clarabel", "SCS": "scs", "CVXOPT": "cvxopt",
-                        "MOSEK": "mosek"}.get(name, name.lower()))
+                        "MOSEK": "mosek", "SDPA": "sdpa-python"}.get(name, name.lower()))
     except Exception:  # noqa: BLE001
         return "unknown"

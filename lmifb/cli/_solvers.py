@@ -15,6 +15,8 @@ SOLVERS: dict[str, tuple[str, str]] = {
     "CLARABEL": ("clarabel", "pip install clarabel"),
     "SCS": ("scs", "pip install scs"),
     "CVXOPT": ("cvxopt", "pip install cvxopt  (or: pip install 'lmifb[bench]')"),
+    # GPL-2, an optional extra: used automatically when installed (lmifb/_solver_choice.py)
+    "SDPA": ("sdpap", "pip install sdpa-python  (or: pip install 'lmifb[sdpa]'; GPL-2)"),
     "MOSEK": ("mosek", "pip install mosek  (and a MOSEK licence, https://www.mosek.com)"),
 }
 
