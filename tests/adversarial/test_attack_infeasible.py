@@ -173,23 +173,29 @@ STABILITY_CERTIFICATE = {
 
 
 @pytest.fixture(scope="module")
-def sign_doc(tmp_path_factory) -> dict:
-    """An lmifb/infeasible/v1 document of the sign plant (the CLI run with alpha = 0 added, which is
-    infeasible), edited to the design file's region and sha, objective "hinf", and the certificate."""
+def sign_base(tmp_path_factory) -> dict:
+    """The lmifb/infeasible/v1 document the CLI writes for the sign plant with alpha = 0 added (the
+    solver finds it infeasible; its own certificate is not proved: a face of the PSD cone)."""
     tmp = tmp_path_factory.mktemp("adv-sign")
     with_alpha = dict(SIGN_DESIGN, region={"alpha": 0, "radius": 10})
-    res = run_cli(
-        [
-            write_design(tmp, with_alpha),
-            "--out",
-            tmp / "out",
-            "--no-pdf",
-            "--no-html",
-            "--no-simulate",
-        ]
-    )
+    argv = [
+        write_design(tmp, with_alpha),
+        "--out",
+        tmp / "out",
+        "--no-pdf",
+        "--no-html",
+        "--no-simulate",
+    ]
+    res = run_cli(argv)
     assert res.code in (1, 3), res.err
-    doc = json.loads((tmp / "out" / "results.json").read_text())
+    return json.loads((tmp / "out" / "results.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def sign_doc(sign_base) -> dict:
+    """The sign document edited to the design file's region and sha, objective "hinf", and the
+    hand-written stability certificate."""
+    doc = copy.deepcopy(sign_base)
     region = {"alpha": None, "radius": 10.0, "theta_deg": None}
     doc["design"].update(
         region=region, objective="hinf", source_sha256=canonical_sha256(SIGN_DESIGN)
@@ -259,7 +265,128 @@ def test_stability_certificate_is_refused_for_the_min_gain_objective(sign_doc, t
     assert not _proved(code, payload)
 
 
-# ====================================================================== 2. the diagnosis' claims
+# ====================================================================== 2. the vertex tolerance
+# consistency.scope-vertices accepts stored vertices within 1e-9 (relative) of the corners the
+# checker derives from the design file, but check_infeasibility proves the certificate for the
+# *stored* vertices exactly. Infeasibility is a closed condition: a design that is feasible by a
+# margin below that tolerance becomes infeasible after a shift the tolerance allows.
+# Design: A = [[0, 1], [-k, -c]], eigenvalues -1 - e and -2 (e = 2^-32: k = 2 + 2e, c = 3 + e),
+# B = [0; p], p in [-1, 1], region alpha = 1. Feasible: X = blkdiag(X_A, 1), M = [0, 0, 2] with
+# (A + I) X_A + X_A (A + I)^T = -I (checked exactly below). The stored vertices have the eigenvalue
+# -1 + e instead (k' = 2 - 2e, c' = 3 - e; relative difference 3.1e-10): with w = [2, 1, 0] (left
+# eigenvector), Z_i = w w^T, Z_0 = 4 e w w^T is an exact Farkas certificate of LMI (14) there.
+E_KNIFE = 2.0**-32
+KNIFE_DESIGN = {
+    "schema": "lmifb/design/v1",
+    "name": "adv-sign",
+    "plant": {
+        "parameters": {"p": {"min": -1, "max": 1}},
+        "A": [[0, 1], [-(2 + 2 * E_KNIFE), -(3 + E_KNIFE)]],
+        "B": [[0], ["p"]],
+        "positions": 1,
+    },
+    "feedback": "position",
+    "region": {"alpha": 1},
+    "objective": "min-gain",
+}
+KNIFE_STORED_A = [[0.0, 1.0], [-(2 - 2 * E_KNIFE), -(3 - E_KNIFE)]]
+_W = [[4.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 0.0]]
+
+
+@pytest.fixture(scope="module")
+def knife_doc(sign_base) -> dict:
+    doc = copy.deepcopy(sign_base)
+    region = {"alpha": 1.0, "radius": None, "theta_deg": None}
+    doc["design"].update(region=region, source_sha256=canonical_sha256(KNIFE_DESIGN))
+    doc["diagnosis"] = None
+    for v in doc["plant"]["vertices"]:
+        v["A"] = copy.deepcopy(KNIFE_STORED_A)
+    doc["infeasibility"]["dual_certificate"] = {
+        "schema": "lmifb/infeasibility/v1",
+        "feedback": "position",
+        "objective": "min-gain",
+        "region": region,
+        "plant": {"vertices": [{"A": v["A"], "B": v["B"]} for v in doc["plant"]["vertices"]]},
+        "certificate": {
+            "schema": "lmifb/infeasibility/v1",
+            "families": ["alpha"],
+            "vertices": [1, 2],
+            "Z0": [[4 * E_KNIFE * x for x in row] for row in _W],
+            "blocks": [{"family": "alpha", "vertex": i, "Z": _W} for i in (1, 2)],
+        },
+    }
+    return doc
+
+
+def _solve_exact(rows: list[list[Fraction]], rhs: list[Fraction]) -> list[Fraction]:
+    n = len(rhs)
+    aug = [list(r) + [b] for r, b in zip(rows, rhs, strict=True)]
+    for col in range(n):
+        piv = next(r for r in range(col, n) if aug[r][col] != 0)
+        aug[col], aug[piv] = aug[piv], aug[col]
+        for r in range(n):
+            if r != col and aug[r][col] != 0:
+                f = aug[r][col] / aug[col][col]
+                aug[r] = [a - f * b for a, b in zip(aug[r], aug[col], strict=True)]
+    return [aug[i][n] / aug[i][i] for i in range(n)]
+
+
+def _det(M: list[list[Fraction]]) -> Fraction:
+    if len(M) == 1:
+        return M[0][0]
+    return sum(
+        (-1) ** j * M[0][j] * _det([row[:j] + row[j + 1 :] for row in M[1:]]) for j in range(len(M))
+    )
+
+
+def _negative_definite_exact(L: np.ndarray) -> bool:
+    """Sylvester's criterion on -L, in Fractions."""
+    N = [[-x for x in row] for row in L.tolist()]
+    return all(_det([row[:k] for row in N[:k]]) > 0 for k in range(1, len(N) + 1))
+
+
+def test_premise_the_design_is_feasible_and_the_stored_vertices_are_not():
+    k, c = (Fraction(-x) for x in KNIFE_DESIGN["plant"]["A"][1])
+    F = [[Fraction(1), Fraction(1)], [-k, 1 - c]]  # A + I
+    # (F X + X F^T) = -I for X = [[x11, x12], [x12, x22]]: three linear equations
+    rows = [
+        [2 * F[0][0], 2 * F[0][1], Fraction(0)],
+        [F[1][0], F[0][0] + F[1][1], F[0][1]],
+        [Fraction(0), 2 * F[1][0], 2 * F[1][1]],
+    ]
+    x11, x12, x22 = _solve_exact(rows, [Fraction(-1), Fraction(0), Fraction(-1)])
+    X = np.array([[x11, x12, 0], [x12, x22, 0], [0, 0, 1]], dtype=object) + Fraction(0)
+    M = np.array([[0, 0, 2]], dtype=object) + Fraction(0)
+    assert _negative_definite_exact(-X)
+    for p in (-1, 1):
+        A, B = (_exact(a) for a in _aug_position([[0, 1], [float(-k), float(-c)]], [[0], [p]]))
+        W = A.dot(X) - B.dot(M)
+        assert _negative_definite_exact(W + W.T + 2 * X)  # LMI (14), alpha = 1
+    # the stored vertices: w^T A' = (-1 + e) w^T, so (14) is infeasible there (the certificate)
+    w = np.array([Fraction(2), Fraction(1)])
+    Ap = _exact(KNIFE_STORED_A)
+    assert all(x == 0 for x in (Ap.T.dot(w) - (Fraction(-1) + Fraction(E_KNIFE)) * w))
+    assert (
+        np.max(np.abs(np.array(KNIFE_STORED_A) - np.array(KNIFE_DESIGN["plant"]["A"], dtype=float)))
+        / 3
+        < 1e-9
+    )
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="ATTACK: consistency.scope-vertices accepts stored vertices within "
+    "1e-9 of the design's corners, the certificate is proved for the stored ones: a design "
+    "feasible by 2.3e-10 is 'proved infeasible' (lmifb verify --design exit 1)",
+)
+def test_vertices_within_the_tolerance_do_not_prove_a_feasible_design_infeasible(
+    knife_doc, tmp_path
+):
+    code, payload = _verify(knife_doc, tmp_path, KNIFE_DESIGN)
+    assert not _proved(code, payload), payload["checks"]
+
+
+# ====================================================================== 3. the diagnosis' claims
 def _probe(doc: dict, pid: str) -> dict:
     return next(p for p in doc["diagnosis"]["probes"] if p["id"] == pid)
 
@@ -339,7 +466,7 @@ def test_bracket_values_are_bound_to_their_certificates(pendulum):
     assert "proved" not in row["infeasible"]
 
 
-# ====================================================================== 3. the main certificate
+# ====================================================================== 4. the main certificate
 def _cert(doc: dict) -> dict:
     return doc["infeasibility"]["dual_certificate"]
 
