@@ -30,6 +30,7 @@ from lmifb import LmiProblem
 
 REGION_KEYS = ("alpha", "radius", "theta_deg")
 GAMMA_RTOL = 1e-2          # the reference point re-solved must reproduce the fresh gamma within this
+DIAGONAL_SPREAD = 1e3      # largest max/min of diag(X) in the solver's coordinates kept for a re-use
 _CACHE_SIZE = 8
 _CACHE: dict[str, SweepProblem | None] = {}   # per process: reference -> compiled problem (None: no re-use)
 
@@ -93,38 +94,66 @@ def _build(reference_doc: dict[str, Any]) -> SweepProblem | None:
         fresh = synthesize(spec)
     except LmifbError:
         return None
-    if fresh.scaling is None:
+    vertices, families, bound = augment(spec.plant, spec.feedback), lmi_families(spec), gain_bound_radius(spec)
+
+    def problem(t: np.ndarray | None) -> SweepProblem:
+        return SweepProblem(vertices, spec.objective, families, spec.solver.epsilon, spec.solver.scaling, t=t,
+                            input_limits=input_limit_set(spec), **({} if bound is None else {"gain_radius": bound}))
+
+    t = _unit_diagonal_coordinates(problem(None), spec) if spec.solver.scaling else None
+    if spec.solver.scaling and t is None:
         return None
-    bound = gain_bound_radius(spec)
-    problem = SweepProblem(augment(spec.plant, spec.feedback), spec.objective, lmi_families(spec),
-                           spec.solver.epsilon, spec.solver.scaling, t=np.asarray(fresh.scaling, dtype=float),
-                           input_limits=input_limit_set(spec), **({} if bound is None else {"gain_radius": bound}))
-    problem.bound_radius = bound
+    shared = problem(t)
+    shared.bound_radius = bound
+    again = _solve_on(shared, spec)
+    if again is None or (fresh.gamma is not None and (again.gamma is None
+                                                      or again.gamma > fresh.gamma * (1 + GAMMA_RTOL))):
+        return None         # these coordinates do not reproduce the reference point: no re-use
+    return shared
+
+
+def _unit_diagonal_coordinates(balanced: SweepProblem, spec: Any) -> np.ndarray | None:
+    """The coordinates of a fresh synthesis' second solve: the balanced problem solved once, then the
+    state scaled so that its Lyapunov matrix has a unit diagonal (``lmifb.synthesis``); None when the
+    balanced solve is not 'optimal' (the retries of a fresh synthesis are not repeated here)."""
     try:
-        again = synthesize(spec, problem=problem)
+        raw = LmiProblem.solve(balanced, spec.region, spec.solver.name, spec.solver.timeout_s, backoff=0.0)
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return None
+    if raw.status != "optimal" or raw.X is None:
+        return None
+    d = np.sqrt(np.clip(np.diag(raw.X), 1e-300, None))
+    return np.clip(d / np.exp(np.mean(np.log(d))), 1e-8, 1e8)
+
+
+def _solve_on(problem: SweepProblem, spec: Any) -> Any | None:
+    """``synthesize(spec, problem=problem)`` (self-checked), or None when it fails or when the solution
+    leaves the coordinates' range: a Lyapunov matrix whose diagonal spreads over more than
+    :data:`DIAGONAL_SPREAD` in the solver's coordinates is where fixed coordinates end 'optimal' short
+    of the optimum (the reason a fresh synthesis re-scales), so the point is designed fresh."""
+    from lmifb.errors import LmifbError
+    from lmifb.synthesis import synthesize
+
+    try:
+        found = synthesize(spec, problem=problem)
     except (LmifbError, NotOptimal, ArithmeticError, ValueError, np.linalg.LinAlgError):
         return None
-    if fresh.gamma is not None and (again.gamma is None or again.gamma > fresh.gamma * (1 + GAMMA_RTOL)):
-        return None         # these coordinates do not reproduce the reference point: no re-use
-    return problem
+    diagonal = np.diag(np.asarray(problem.X.value, dtype=float))
+    if not np.all(diagonal > 0) or diagonal.max() > DIAGONAL_SPREAD * diagonal.min():
+        return None
+    return found
 
 
 def reused_design(reference_doc: dict[str, Any] | None, spec: Any) -> Any | None:
     """The point ``spec`` designed on the shared problem of its group (``reference_doc``: the design
     document of the group's reference point), self-checked by synthesize; None when there is no
     shared problem or the re-solve failed (the caller then designs the point fresh)."""
-    from lmifb.errors import LmifbError
-    from lmifb.synthesis import synthesize
-
     if reference_doc is None or spec.gain is not None or spec.certificate != "common":
         return None
     problem = shared_problem(reference_doc)
     if problem is None or gain_bound_radius(spec) != problem.bound_radius:
         return None             # the gain bound is a fixed LMI of the compiled problem, not a parameter
-    try:
-        return synthesize(spec, problem=problem)
-    except (LmifbError, NotOptimal, ArithmeticError, ValueError, np.linalg.LinAlgError):
-        return None
+    return _solve_on(problem, spec)
 
 
 def gain_bound_radius(spec: Any) -> float | None:
