@@ -9,6 +9,7 @@ below which a full verify cannot go).
 from __future__ import annotations
 
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -23,20 +24,38 @@ TIME = "/usr/bin/time"
 
 
 def timed(cmd: list[str]) -> dict[str, Any]:
-    """Wall time, exit code and peak RSS (``/usr/bin/time -v``) of ``cmd``."""
+    """Wall time, CPU time (user + system), exit code and peak RSS (``/usr/bin/time -v``) of ``cmd``.
+    On a shared machine the CPU time is the steadier figure: other work stretches the wall time."""
     t0 = time.perf_counter()
     proc = subprocess.run([TIME, "-v", *cmd], capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
     rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr)
-    return {"wall_s": wall, "exit_code": proc.returncode,
+    cpu = [float(m) for m in re.findall(r"(?:User|System) time \(seconds\): ([0-9.]+)", proc.stderr)]
+    return {"wall_s": wall, "cpu_s": sum(cpu) if len(cpu) == 2 else None, "exit_code": proc.returncode,
             "peak_rss_mb": int(rss.group(1)) / 1024 if rss else None}
 
 
-def verify_example(path: Path, pdf: bool = True) -> dict[str, Any]:
+FLOOR = [sys.executable, "-c", "import cvxpy, control, matplotlib"]
+
+
+def verify_example(path: Path, pdf: bool = True, repeats: int = 1) -> dict[str, Any]:
+    """``lmifb-verify`` with every output (best of ``repeats``), each run paired with a run of the
+    import floor just before it; ``ratio_*``: median over the pairs of verify / floor."""
+    walls, cpus = [], []
     with tempfile.TemporaryDirectory() as out:
         cmd = [str(BIN / "lmifb-verify"), str(path), "--out", out, "--quiet"]
-        rec = timed(cmd if pdf else [*cmd, "--no-pdf"])
-    rec["example"] = path.name
+        runs = []
+        for _ in range(repeats):
+            floor = timed(FLOOR)
+            runs.append(timed(cmd if pdf else [*cmd, "--no-pdf"]))
+            walls.append(runs[-1]["wall_s"] / floor["wall_s"])
+            if runs[-1]["cpu_s"] and floor["cpu_s"]:
+                cpus.append(runs[-1]["cpu_s"] / floor["cpu_s"])
+    rec = dict(min(runs, key=lambda r: r["wall_s"]))
+    rec.update({"example": path.name, "wall_s_runs": [r["wall_s"] for r in runs],
+                "cpu_s_runs": [r["cpu_s"] for r in runs],
+                "ratio_wall_to_floor": statistics.median(walls),
+                "ratio_cpu_to_floor": statistics.median(cpus) if cpus else None})
     return rec
 
 
@@ -58,10 +77,20 @@ def imported_heavy(argv: list[str]) -> dict[str, Any]:
             "import_total_ms": sum(cumulative) / 1000 if cumulative else None}
 
 
-def baselines() -> dict[str, Any]:
-    return {"python -c pass": timed([sys.executable, "-c", "pass"]),
-            "import cvxpy, control, matplotlib": timed(
-                [sys.executable, "-c", "import cvxpy, control, matplotlib"])}
+def best_of(cmd: list[str], repeats: int) -> dict[str, Any]:
+    """The run of least wall time of ``repeats``, with every run's wall and CPU seconds."""
+    runs = [timed(cmd) for _ in range(repeats)]
+    best = dict(min(runs, key=lambda r: r["wall_s"]))
+    best["wall_s_runs"] = [r["wall_s"] for r in runs]
+    best["cpu_s_runs"] = [r["cpu_s"] for r in runs]
+    best["cpu_s"] = min((r["cpu_s"] for r in runs if r["cpu_s"] is not None), default=None)
+    return best
+
+
+def baselines(repeats: int = 3) -> dict[str, Any]:
+    return {"python -c pass": best_of([sys.executable, "-c", "pass"], repeats),
+            "import cvxpy, control, matplotlib": best_of(
+                [sys.executable, "-c", "import cvxpy, control, matplotlib"], repeats)}
 
 
 def examples() -> list[Path]:

@@ -386,8 +386,14 @@ def command_line_section(lines: list[str], targets: list[list[Any]]) -> list[str
         rows.append([f"lmifb-verify {name} (HTML+PDF)", v["wall_s"], v.get("peak_rss_mb"),
                      v["exit_code"]])
     lines += ["Best of 2 runs each, `/usr/bin/time -v`. Baselines in the same run: bare interpreter "
-              "and the import floor (`import cvxpy, control, matplotlib`).", ""]
-    lines += table(["command", "wall s", "peak RSS MB", "exit code"], rows)
+              "and the import floor (`import cvxpy, control, matplotlib`); where given, each verify run "
+              "is paired with a floor run just before it, and the ratio is the median over the pairs.", ""]
+    for row, (_name, v) in zip(rows[len(base):], sorted(verifies.items()), strict=True):
+        row += [v.get("cpu_s"), v.get("ratio_wall_to_floor"), v.get("ratio_cpu_to_floor")]
+    for row, v in zip(rows, base.values(), strict=False):
+        row += [v.get("cpu_s"), None, None]
+    lines += table(["command", "wall s", "peak RSS MB", "exit code", "CPU s", "wall / floor", "CPU / floor"],
+                   rows)
     rows = [[v["command"], v["wall_s"], v.get("import_total_ms"), ", ".join(v["heavy_imports"]) or "none"]
             for k, v in d.items() if k.startswith("startup ")]
     lines += table(["command", "wall s", "top-level import ms (-X importtime)", "heavy imports"], rows)
@@ -395,6 +401,13 @@ def command_line_section(lines: list[str], targets: list[list[Any]]) -> list[str
     if pend:
         targets.append(["7: pendulum end to end (report included) < 3 s",
                         f"{pend['wall_s']:.2f} s (import floor {fmt(floor)} s)", pend["wall_s"] < 3])
+    for name, bound in (("pendulum_position.json", 1.5), ("quanser_suspension_position.json", 2.0)):
+        v = verifies.get(name, {})
+        if v.get("ratio_wall_to_floor") is not None:   # judged on the larger: load stretches either
+            worst = max(v["ratio_wall_to_floor"], v.get("ratio_cpu_to_floor") or 0.0)
+            targets.append([f"7: lmifb-verify {name} (HTML, PDF, simulations) <= {bound:g}x the import floor",
+                            f"{v['ratio_wall_to_floor']:.2f}x wall, {fmt(v.get('ratio_cpu_to_floor'))}x CPU "
+                            "(median of runs paired with the floor)", worst <= bound])
     rss = max((v.get("peak_rss_mb") or 0) for v in verifies.values()) if verifies else None
     targets.append(["7: peak RSS < 400 MB (every example)", f"max {fmt(rss)} MB", rss is not None and rss < 400])
     heavy = [v for k, v in d.items() if k.startswith("startup ") and v["heavy_imports"]]
@@ -424,7 +437,9 @@ def sweep_throughput_section(lines: list[str], targets: list[list[Any]]) -> list
               "each designed and certified; the three executors give identical rows (asserted). The Dask "
               "row includes starting a 2-worker LocalCluster.", ""]
     lines += table(["executor", "wall s", "points / s", "vs sequential"], rows)
-    return lines + ([""] + sweep_reuse_lines(reuse, targets) if reuse else [])
+    if reuse:                                  # main() keeps the list it passed, not the return value
+        lines += [""] + sweep_reuse_lines(reuse, targets)
+    return lines
 
 
 def sweep_reuse_lines(d: dict[str, Any], targets: list[list[Any]]) -> list[str]:
@@ -433,7 +448,8 @@ def sweep_reuse_lines(d: dict[str, Any], targets: list[list[Any]]) -> list[str]:
     amortized = statistics.median(d["fresh_design_s"]) / d["mean_reuse_design_s"]
     pairs = [(f, r) for f, r in zip(d["gamma_rows_fresh"], d["gamma_rows_reuse"], strict=True)
              if f is not None and r is not None]
-    worst = max((abs(r - f) / f for f, r in pairs), default=None)
+    worse = max(((r - f) / f for f, r in pairs), default=None)
+    better = max(((f - r) / f for f, r in pairs), default=None)
     lower = sum(1 for f, r in pairs if r <= f * (1 + 1e-6))
     lines = [f"**Re-use in region sweeps** (`lmifb sweep --alpha`, {d['example']}, {len(d['alphas'])} alphas "
              f"in [{d['alphas'][0]:g}, {d['alphas'][-1]:g}], r = 48). `fresh`: `synthesize(spec)` per point "
@@ -447,9 +463,10 @@ def sweep_reuse_lines(d: dict[str, Any], targets: list[list[Any]]) -> list[str]:
                     ["re-use (other points)", d["median_reuse_design_s"], per_design],
                     ["re-use (mean, first point included)", d["mean_reuse_design_s"], amortized]])
     lines += ["", f"Verdicts identical on {sum(1 for o in d['outcomes'] if o)} of {len(d['outcomes'])} points "
-              f"(asserted); gamma of re-use <= fresh (1e-6 relative) on {lower} of {len(pairs)} certified points, "
-              f"largest relative difference {fmt(worst)} (a fresh design is centred within 1 % of the optimal "
-              f"mu). The whole sweep with certificates, sequentially: {d['sweep_fresh_s']:.1f} s fresh, "
+              f"(asserted); gamma of re-use <= fresh (1e-6 relative) on {lower} of {len(pairs)} certified points; "
+              f"re-use above fresh by at most {fmt(worse)} relative, below it by up to {fmt(better)} (a fresh "
+              "design is centred within 1 % of the optimal mu, i.e. 0.5 % of gamma, and may take another "
+              f"path). The whole sweep with certificates, sequentially: {d['sweep_fresh_s']:.1f} s fresh, "
               f"{d['sweep_reuse_s']:.1f} s with re-use (proofs_check's certificate is the rest of each point).", ""]
     targets.append(["sweep re-solve >= 3x faster per design than fresh builds",
                     f"{per_design:.1f}x ({amortized:.1f}x with the first build)", per_design >= 3])

@@ -19,9 +19,6 @@ def test_startup(benchmark, argv):
 
 @pytest.mark.parametrize("path", cl.examples(), ids=lambda p: p.stem)
 def test_verify_example(benchmark, path):
-    runs = [cl.verify_example(path) for _ in range(2)]
+    rec = cl.verify_example(path, repeats=2)
     benchmark.pedantic(lambda: None, rounds=1, iterations=1)
-    best = sorted(runs, key=lambda r: r["wall_s"])
-    rec = dict(best[0])
-    rec["wall_s_runs"] = [r["wall_s"] for r in runs]
     save("cli", "verify " + path.name, rec)
