@@ -318,11 +318,14 @@ def knife_doc(sign_base) -> dict:
     return doc
 
 
-def _solve_exact(rows: list[list[Fraction]], rhs: list[Fraction]) -> list[Fraction]:
+def _solve_exact(rows: list[list[Fraction]], rhs: list[Fraction]) -> list[Fraction] | None:
+    """Gauss-Jordan in Fractions; None if the system is singular."""
     n = len(rhs)
     aug = [list(r) + [b] for r, b in zip(rows, rhs, strict=True)]
     for col in range(n):
-        piv = next(r for r in range(col, n) if aug[r][col] != 0)
+        piv = next((r for r in range(col, n) if aug[r][col] != 0), None)
+        if piv is None:
+            return None
         aug[col], aug[piv] = aug[piv], aug[col]
         for r in range(n):
             if r != col and aug[r][col] != 0:
@@ -345,32 +348,41 @@ def _negative_definite_exact(L: np.ndarray) -> bool:
     return all(_det([row[:k] for row in N[:k]]) > 0 for k in range(1, len(N) + 1))
 
 
-def test_premise_the_design_is_feasible_and_the_stored_vertices_are_not():
-    k, c = (Fraction(-x) for x in KNIFE_DESIGN["plant"]["A"][1])
+def _alpha_one_feasible(k: Fraction, c: Fraction) -> bool:
+    """LMI (14) with alpha = 1 at both vertices p = -1, 1 of A = [[0, 1], [-k, -c]], B = [0; p], exactly:
+    X = blkdiag(X_A, 1), M = [0, 0, 2] with (A + I) X_A + X_A (A + I)^T = -I (X_A > 0 iff A + I is
+    Hurwitz); then (14) is [[-I, p e2], [p e2^T, -2]] < 0 (Sylvester's criterion in Fractions)."""
     F = [[Fraction(1), Fraction(1)], [-k, 1 - c]]  # A + I
-    # (F X + X F^T) = -I for X = [[x11, x12], [x12, x22]]: three linear equations
     rows = [
         [2 * F[0][0], 2 * F[0][1], Fraction(0)],
         [F[1][0], F[0][0] + F[1][1], F[0][1]],
         [Fraction(0), 2 * F[1][0], 2 * F[1][1]],
     ]
-    x11, x12, x22 = _solve_exact(rows, [Fraction(-1), Fraction(0), Fraction(-1)])
+    solution = _solve_exact(rows, [Fraction(-1), Fraction(0), Fraction(-1)])
+    if solution is None:  # A + I singular: not Hurwitz
+        return False
+    x11, x12, x22 = solution
     X = np.array([[x11, x12, 0], [x12, x22, 0], [0, 0, 1]], dtype=object) + Fraction(0)
     M = np.array([[0, 0, 2]], dtype=object) + Fraction(0)
-    assert _negative_definite_exact(-X)
+    ok = _negative_definite_exact(-X)
     for p in (-1, 1):
-        A, B = (_exact(a) for a in _aug_position([[0, 1], [float(-k), float(-c)]], [[0], [p]]))
+        A = np.array([[0, 1, 0], [-k, -c, p], [0, 0, 0]], dtype=object) + Fraction(0)
+        B = np.array([[0], [0], [1]], dtype=object) + Fraction(0)
         W = A.dot(X) - B.dot(M)
-        assert _negative_definite_exact(W + W.T + 2 * X)  # LMI (14), alpha = 1
+        ok = ok and _negative_definite_exact(W + W.T + 2 * X)
+    return ok
+
+
+def test_premise_the_design_is_feasible_and_the_stored_vertices_are_not():
+    k, c = (Fraction(-x) for x in KNIFE_DESIGN["plant"]["A"][1])
+    assert _alpha_one_feasible(k, c)
+    assert not _alpha_one_feasible(*(Fraction(-x) for x in KNIFE_STORED_A[1]))  # control
     # the stored vertices: w^T A' = (-1 + e) w^T, so (14) is infeasible there (the certificate)
     w = np.array([Fraction(2), Fraction(1)])
     Ap = _exact(KNIFE_STORED_A)
     assert all(x == 0 for x in (Ap.T.dot(w) - (Fraction(-1) + Fraction(E_KNIFE)) * w))
-    assert (
-        np.max(np.abs(np.array(KNIFE_STORED_A) - np.array(KNIFE_DESIGN["plant"]["A"], dtype=float)))
-        / 3
-        < 1e-9
-    )
+    stored, designed = np.array(KNIFE_STORED_A), np.array(KNIFE_DESIGN["plant"]["A"], dtype=float)
+    assert np.max(np.abs(stored - designed)) / 3 < 1e-9
 
 
 @pytest.mark.xfail(
@@ -383,6 +395,46 @@ def test_vertices_within_the_tolerance_do_not_prove_a_feasible_design_infeasible
     knife_doc, tmp_path
 ):
     code, payload = _verify(knife_doc, tmp_path, KNIFE_DESIGN)
+    assert not _proved(code, payload), payload["checks"]
+
+
+# The same with *no* tolerance used: the design's literals "-2.00000000000000002" and
+# "-3.00000000000000001" (read as the decimals they spell, docs/proofs.md) give the eigenvalue
+# -1 - 1e-17 (feasible), while their binary64 values -2, -3 -- the stored vertices, equal to the
+# checker's own corner midpoints -- give exactly -1: LMI (14) is infeasible there (Z_i = w w^T,
+# Z_0 = 0). The certificate is proved at the midpoints, not over the corners' enclosure.
+LITERAL_DESIGN = copy.deepcopy(KNIFE_DESIGN)
+LITERAL_DESIGN["plant"]["A"] = [[0, 1], ["-2.00000000000000002", "-3.00000000000000001"]]
+
+
+@pytest.fixture(scope="module")
+def literal_doc(knife_doc) -> dict:
+    doc = copy.deepcopy(knife_doc)
+    doc["design"]["source_sha256"] = canonical_sha256(LITERAL_DESIGN)
+    for vs in (
+        doc["plant"]["vertices"],
+        doc["infeasibility"]["dual_certificate"]["plant"]["vertices"],
+    ):
+        for v in vs:
+            v["A"] = [[0.0, 1.0], [-2.0, -3.0]]
+    doc["infeasibility"]["dual_certificate"]["certificate"]["Z0"] = [[0.0] * 3 for _ in range(3)]
+    return doc
+
+
+def test_premise_the_literal_design_is_feasible_and_its_binary64_rounding_is_not():
+    assert float("2.00000000000000002") == 2.0 and float("3.00000000000000001") == 3.0
+    assert _alpha_one_feasible(Fraction("2.00000000000000002"), Fraction("3.00000000000000001"))
+    assert not _alpha_one_feasible(Fraction(2), Fraction(3))  # eigenvalue -1 on Re s = -alpha
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="ATTACK: the infeasibility certificate is proved at the corner midpoints only; a design "
+    "whose decimal literals are feasible by 1e-17 is 'proved infeasible' from their binary64 "
+    "rounding (lmifb verify --design exit 1, stored vertices = the checker's own midpoints)",
+)
+def test_corner_enclosure_is_respected_by_the_infeasibility_proof(literal_doc, tmp_path):
+    code, payload = _verify(literal_doc, tmp_path, LITERAL_DESIGN)
     assert not _proved(code, payload), payload["checks"]
 
 
