@@ -494,6 +494,7 @@ def main() -> int:
     command_line_section(body, targets)
     body += __import__("pdlf_examples").section(load("pdlf"))
     sweep_throughput_section(body, targets)
+    body += __import__("riccati_campaign").section(load("riccati_campaign"), targets)
     lines += ["## Targets", ""]
     lines += table(["target", "measured", "met"],
                    [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets])

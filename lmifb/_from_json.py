@@ -95,7 +95,7 @@ def _spec(doc: dict[str, Any], plant: PolytopicPlant) -> DesignSpec:
                       simulations=tuple(d.get("scenarios") or ()), description=d.get("description", ""),
                       scope=Scope(d["scope"]) if d.get("scope") else None,
                       max_vertices=int(d.get("max_vertices", DEFAULT_MAX_VERTICES)),
-                      source_sha256=d.get("source_sha256"))
+                      source_sha256=d.get("source_sha256"), gain_bound=d.get("gain_bound", "auto"))
 
 
 def _controller(c: dict[str, Any]) -> RealizedController:

@@ -9,7 +9,8 @@ Equation numbers refer to the paper in ``../shared/paper/``. Steps, each with it
   :func:`riccati_scaling` is a second starting point used by the synthesis when balancing fails.
 * **state** (:class:`LmiProblem`): common ``X``, ``M`` over the vertices; each LMI ``<= -eps I`` with an
   explicit margin ``eps`` larger than the solver tolerance; ``X >= eps I`` (``X >= I`` for ``min-gain``
-  and ``feasible``, whose LMIs are homogeneous in ``(X, M)``).
+  and ``feasible``, whose LMIs are homogeneous in ``(X, M)``). ``gain_radius`` adds LMI (15) at that
+  radius (the gain bound of docs/design-format.md; it shapes the design and is not a claim).
 * **solve** (:meth:`LmiProblem.solve`): phase 1 reaches the optimum; phase 2 moves to the analytic centre
   of {objective <= (1 + backoff) optimum} (kept only if it is at least as good a certificate). The
   region values are ``cp.Parameter`` s, so a sweep over alpha or r re-uses the compiled problems (DPP).
@@ -108,6 +109,39 @@ def riccati_transform(vertices: tuple[PlantVertex, ...], alpha: float) -> np.nda
     return t[:, None] * T
 
 
+def mirror_transform(vertices: tuple[PlantVertex, ...], alpha: float) -> np.ndarray | None:
+    """Full congruence ``T`` (``x = T x_hat``) in which ``X_hat = I`` satisfies the decay-rate LMI (14)
+    of the mean vertex with a margin, built from one Lyapunov equation (no Riccati equation).
+
+    With ``s > alpha`` and ``A + s I`` anti-stable, ``X0`` solving ``(A + sI) X0 + X0 (A + sI)' = B B'``
+    is the controllability Gramian of ``-(A + sI)`` (positive definite iff ``(A, B)`` is controllable),
+    and ``M = B'`` gives ``He{(A + alpha I) X0 - B M} = -B B' - 2 (s - alpha) X0 < 0``: the closed loop
+    ``A - B B' X0^-1`` mirrors the shifted spectrum. This is the shift-and-normalize start for a large
+    ``alpha`` (``alpha >> ||A||``), where the Riccati equation of :func:`riccati_transform` has a solution
+    of size ``1e16`` and fails; ``None`` if ``X0`` is not positive definite."""
+    t = state_scaling(vertices)
+    scaled = [scale_vertex(v, t) for v in vertices]
+    A = cast(np.ndarray, sum(v.A for v in scaled) / len(scaled))
+    B = cast(np.ndarray, sum(v.B for v in scaled) / len(scaled))
+    n = A.shape[0]
+    speed = max(float(alpha or 0.0), float(np.max(-np.linalg.eigvals(A).real)),
+                1e-3 * float(np.linalg.norm(A, 2)))
+    if not speed > 0:
+        return None
+    shifted = (A + 1.5 * speed * np.eye(n)) / (1.5 * speed)     # normalized: spectrum near 1
+    Bn = B / max(float(np.linalg.norm(B, 2)), 1e-300)
+    try:
+        X0 = scipy.linalg.solve_continuous_lyapunov(shifted, Bn @ Bn.T)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    lam, V = np.linalg.eigh(0.5 * (X0 + X0.T))
+    if not np.all(np.isfinite(lam)) or lam[0] <= 1e-14 * lam[-1]:
+        return None
+    T = V * np.sqrt(lam)[None, :]                          # T T' = X0
+    T = T / np.exp(np.mean(np.log(np.abs(np.linalg.eigvals(T)))))   # |det T| = 1
+    return t[:, None] * T
+
+
 def performance_scale(vertices: tuple[PlantVertex, ...]) -> float:
     """Size of the open-loop static gain ``||G - C A^+ H||`` (largest over the vertices, ``>= 1``): with
     velocity feedback the static gain cannot be changed (``v = 0`` at rest), so ``gamma`` is at least
@@ -166,6 +200,7 @@ class RawSolution:
     setup_time_s: float
     solver: str
     K: np.ndarray | None = None     # gain computed in the solver's coordinates (full transforms)
+    note: str | None = None         # how the point was found, when it is not the plain optimum
 
 
 def _sym(L: Any) -> Any:
@@ -178,7 +213,8 @@ class LmiProblem:
     def __init__(self, vertices: tuple[PlantVertex, ...], objective: Objective, families: list[str],
                  epsilon: float = 1e-6, scaling: bool = True, t: np.ndarray | None = None,
                  xi_factor: float = 1.0, transform: np.ndarray | None = None,
-                 performance_scale: float = 1.0, input_limits: InputLimitSet | None = None) -> None:
+                 performance_scale: float = 1.0, input_limits: InputLimitSet | None = None,
+                 gain_radius: float | None = None, original_margins: bool = False) -> None:
         import cvxpy as cp
 
         t0 = time.perf_counter()
@@ -201,8 +237,10 @@ class LmiProblem:
         else:
             scaled = tuple(scale_vertex(v, self.t, self.xi) for v in vertices)
         self.scaled_vertices = scaled
-        self.s = max(1.0, max(np.linalg.norm(v.A, 2) for v in scaled))
+        self.s = max(1.0, max(float(np.linalg.norm(v.A, 2)) for v in scaled))
         self.objective, self.families, self.epsilon = objective, list(families), epsilon
+        self.gain_radius = None if gain_radius is None else float(gain_radius)
+        self.original_margins = bool(original_margins) and self.T is not None
         n, m = scaled[0].B.shape
         self.X = cp.Variable((n, n), symmetric=True, name="X")
         self.M = cp.Variable((m, n), name="M")
@@ -225,8 +263,19 @@ class LmiProblem:
 
     def _weight(self) -> np.ndarray:
         """Margin shape ``W`` of the state blocks (``I``: the margin is stated in the solver's
-        coordinates; the self-check and the certificate judge it in the original ones)."""
-        return np.eye(self.X.shape[0])
+        coordinates; the self-check and the certificate judge it in the original ones).
+
+        With ``original_margins`` and a full transform ``T`` the margin is stated in the original
+        coordinates instead, Jacobi-shaped like the self-check: ``W = T^-1 diag(T T') T^-T`` (largest
+        eigenvalue 1), i.e. ``L <= -eps diag(T T')``. When ``cond(T)`` is large, a margin ``eps I`` in
+        the solver's coordinates shrinks to ``eps / cond(T)^2`` in the weakest original direction, below
+        the rounding of forming ``X = T X_hat T'``, and the self-check fails by 1e-10."""
+        if not self.original_margins:
+            return np.eye(self.X.shape[0])
+        T = cast(np.ndarray, self.T)
+        W = np.linalg.solve(T, np.linalg.solve(T, np.diag(np.sum(T ** 2, axis=1))).T)
+        W = 0.5 * (W + W.T)
+        return cast(np.ndarray, W / np.linalg.eigvalsh(W)[-1])
 
     def _base(self, cp: Any) -> list[Any]:
         # the input limits are homogeneous in (X, M) too unless a disturbance energy fixes the level
@@ -254,6 +303,8 @@ class LmiProblem:
                 blocks.append((radius_blocks(A, B, X, M, self.radius / s), 2))
             if "theta" in self.families:
                 blocks.append((theta_blocks(A, B, X, M, self.sin_t, self.cos_t), 2))
+            if self.gain_radius is not None:   # the gain bound: LMI (15) at r_b, not part of the claim
+                blocks.append((radius_blocks(A, B, X, M, self.gain_radius / s), 2))
             for b, copies in blocks:
                 L = cp.bmat(b)
                 E = np.eye(L.shape[0])

@@ -207,6 +207,10 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
     if gain is not None and doc.get("certificate") == "parameter-dependent":
         problems.append(("$.certificate", "'parameter-dependent' is a synthesis certificate; a given gain "
                                           "is analysed with 'lmifb analyze' instead"))
+    gain_bound = doc.get("gain_bound", "auto")
+    if isinstance(gain_bound, (int, float)) and region.alpha is not None and gain_bound <= region.alpha:
+        problems.append(("$.gain_bound", f"the closed-loop poles cannot be both in Re(s) < -{region.alpha} "
+                                         f"and in |s| < {gain_bound} (need gain_bound > region.alpha)"))
     sims = tuple(doc.get("simulations") or ())
     problems += _simulation_problems(list(sims), plant, u_max is not None)
     if problems:
@@ -220,7 +224,9 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
                       solver=SolverOptions(**(doc.get("solver") or {})), gain=gain,
                       gain_source=gain_source, simulations=sims, description=doc.get("description", ""),
                       scope=_scope(doc), max_vertices=max_vertices,
-                      certificate=doc.get("certificate", "common"))
+                      certificate=doc.get("certificate", "common"),
+                      gain_bound=None if gain_bound is None else gain_bound if gain_bound == "auto"
+                      else float(gain_bound))
 
 
 def _limit_set_problems(limits: Mapping[str, Any], plant: PolytopicPlant, objective: Objective

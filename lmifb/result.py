@@ -66,6 +66,8 @@ class Design:
     # ``"certificate": "parameter-dependent"``: the lmi block of results.json (X, M null), see
     # lmifb/_pdlf_synthesis.py and docs/results-format.md
     certificate: dict[str, Any] | None = None
+    # ||K||, max |lambda|, eigenvector condition, cond(X), gain bound used (synthesis.conditioning)
+    conditioning: dict[str, float | None] | None = None
 
     @property
     def gamma(self) -> float | None:
@@ -109,7 +111,7 @@ class Design:
                 "scaling": {"state_scale": list(self.scaling or ())}},
             "controller": self.controller.to_json(),
             "solver": None if self.solver is None else self.solver.to_json(),
-            "certificate": None, "simulations": None, "versions": versions()}
+            "conditioning": self.conditioning, "certificate": None, "simulations": None, "versions": versions()}
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> Design:
@@ -135,7 +137,8 @@ class Design:
             controller=_controller(doc["controller"]),
             solver=None if doc.get("solver") is None else SolverReport(**doc["solver"]),
             scaling=None if lmi is None or lmi.get("X") is None else tuple(lmi["scaling"]["state_scale"]),
-            certificate=lmi if lmi is not None and lmi.get("X") is None else None)
+            certificate=lmi if lmi is not None and lmi.get("X") is None else None,
+            conditioning=doc.get("conditioning"))
 
 
 def plant_to_json(plant: PolytopicPlant) -> dict[str, Any]:

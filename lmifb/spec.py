@@ -2,7 +2,9 @@
 
 Equation numbers refer to the paper in ``../shared/paper/``. The region is Eq. (13); the objectives are
 Theorem 1 (``hinf``: minimize mu = gamma**2 of LMI (12)), the region alone with a bound on the gain
-(``min-gain``), or pure feasibility (``feasible``).
+(``min-gain``), or pure feasibility (``feasible``). ``gain_bound`` keeps the closed-loop spectral radius
+below ``r_b`` with one more LMI (15) (Chilali-Gahinet disk, a design device, not a claim): ``"auto"``
+takes ``r_b = GAIN_BOUND_FACTOR * max(rho(A_i), alpha, 1)`` (:func:`auto_pole_radius`).
 """
 
 from __future__ import annotations
@@ -62,6 +64,17 @@ class Region:
         return {"alpha": self.alpha, "radius": self.radius, "theta_deg": self.theta_deg}
 
 
+GAIN_BOUND_FACTOR = 10.0   # r_auto = 10 max(rho(A_i), alpha, 1): see docs/design-format.md "gain_bound"
+
+
+def auto_pole_radius(spectral_radius: float, alpha: float | None) -> float:
+    """``r_auto = 10 max(rho, alpha, 1)``: a closed loop one decade faster than the fastest of the
+    plant's own modes, the required decay rate and 1 rad per time unit. Without a bound, minimizing
+    ``gamma`` (or a region alone) may drive the gain to infinity (a free-free plant reached a pole at
+    -2.8e6); a decade above the plant's and the region's speeds is what an actuator can follow."""
+    return GAIN_BOUND_FACTOR * max(float(spectral_radius), float(alpha or 0.0), 1.0)
+
+
 @dataclass(frozen=True)
 class SolverOptions:
     name: str = "CLARABEL"
@@ -95,6 +108,7 @@ class DesignSpec:
     max_vertices: int = DEFAULT_MAX_VERTICES
     source_sha256: str | None = None    # of the canonical design.json; None when built from Python objects
     certificate: str = "common"         # "common" (Theorems 1-2) | "parameter-dependent" (docs/proofs.md)
+    gain_bound: float | str | None = "auto"   # bound r_b on the closed-loop |lambda|: "auto", a number, None
 
     def __post_init__(self) -> None:
         own = self.plant.parametric.scope if self.plant.parametric is not None else Scope.POLYTOPE
@@ -103,6 +117,11 @@ class DesignSpec:
         elif Scope(self.scope) is not own:
             raise DesignFileError([("$.scope", f"'{Scope(self.scope).value}' differs from the plant's scope "
                                                f"'{own.value}' (build the plant with the same scope)")])
+        if not (self.gain_bound is None or self.gain_bound == "auto"
+                or (isinstance(self.gain_bound, (int, float)) and math.isfinite(self.gain_bound)
+                    and self.gain_bound > 0)):
+            raise DesignFileError([("$.gain_bound", f"must be 'auto', a number > 0 or null, got "
+                                                    f"{self.gain_bound!r}")])
         if not 1 <= self.max_vertices <= MAX_VERTICES_LIMIT:
             raise DesignFileError([("$.max_vertices", f"must be in 1..{MAX_VERTICES_LIMIT}, "
                                                       f"got {self.max_vertices}")])
@@ -123,7 +142,7 @@ class DesignSpec:
                 "solver": self.solver.to_json(), "description": self.description,
                 "gain_source": self.gain_source, "scenarios": list(self.simulations),
                 "scope": Scope(self.scope).value, "max_vertices": self.max_vertices,
-                "source_sha256": self.source_sha256}
+                "source_sha256": self.source_sha256, "gain_bound": self.gain_bound}
 
     def _limits_json(self) -> dict[str, Any] | None:
         """``design.limits``: ``u_max`` and, when stated, the set the limits are proved for."""

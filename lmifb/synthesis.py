@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -24,6 +25,7 @@ from ._pdlf_synthesis import synthesize_parameter_dependent
 from ._problem import (
     LmiProblem,
     RawSolution,
+    mirror_transform,
     performance_scale,
     riccati_scaling,
     riccati_transform,
@@ -37,7 +39,7 @@ from .lmis.input_limits import input_limit_set
 from .model import PlantVertex
 from .realization import realize, split_gain
 from .result import Design, SolverReport
-from .spec import DesignSpec, Objective, Region
+from .spec import DesignSpec, Objective, Region, auto_pole_radius
 
 _INFEASIBLE = {"infeasible", "infeasible_inaccurate"}
 
@@ -102,12 +104,54 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
                           total_time_s=time.perf_counter() - t0, objective_value=raw.objective_value,
-                          self_check_max_eig=worst, note=note)
+                          self_check_max_eig=worst, note="; ".join(x for x in (note, raw.note) if x) or None)
     common = Design(spec=spec, augmented=design_vertices, K=K, K1=K1, K2=K2, K3=K3, X=raw.X, M=raw.M,
                     mu=raw.mu, epsilon=spec.solver.epsilon, families=tuple(families),
                     controller=realize(K, spec.plant, spec.feedback), solver=report,
-                    scaling=tuple(float(x) for x in problem.t))
+                    scaling=tuple(float(x) for x in problem.t),
+                    conditioning=conditioning(design_vertices, K, raw.X, getattr(problem, "gain_radius", None)))
     return common if spec.certificate == "common" else synthesize_parameter_dependent(spec, common, name)
+
+
+def gain_radius(spec: DesignSpec) -> float | None:
+    """The radius ``r_b`` of the gain bound (``spec.gain_bound``, docs/design-format.md), or ``None``
+    when there is none or the region's own disk is already at most ``r_b``."""
+    if spec.gain_bound is None:
+        return None
+    if spec.gain_bound == "auto":
+        rho = max(float(np.max(np.abs(np.linalg.eigvals(v.A)))) for v in spec.plant.vertices)
+        r_b = auto_pole_radius(rho, spec.region.alpha)
+    else:
+        r_b = float(spec.gain_bound)
+    return None if spec.region.radius is not None and spec.region.radius <= r_b else r_b
+
+
+def _problem(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str], **kw: Any
+             ) -> LmiProblem:
+    kw.setdefault("scaling", spec.solver.scaling)
+    return LmiProblem(vertices, spec.objective if "objective" not in kw else kw.pop("objective"), families,
+                      spec.solver.epsilon, input_limits=input_limit_set(spec), gain_radius=gain_radius(spec),
+                      **kw)
+
+
+def _certifies(vertices: tuple[PlantVertex, ...], families: list[str], region: Region,
+               raw: RawSolution) -> bool:
+    """Whether ``raw`` passes both self-checks of :func:`synthesize` (the point and its gain)."""
+    if raw.status != "optimal" or raw.X is None or raw.M is None:
+        return False
+    try:
+        _self_check(vertices, families, region, raw)
+        K = raw.K if raw.K is not None else np.linalg.solve(raw.X, raw.M.T).T
+        _self_check(vertices, families, region, replace(raw, M=K @ raw.X, K=K), "the gain K")
+    except (SolverError, np.linalg.LinAlgError):
+        return False
+    return True
+
+
+def _backoff(spec: DesignSpec) -> float:
+    """Centring back-off on the objective: ``mu = gamma^2`` within 0.1 % (``gamma`` within 0.05 %) for
+    H-inf, whose value is the claim; 1 % for the gain bound of ``min-gain`` and for ``feasible``."""
+    return 1e-3 if spec.objective is Objective.HINF else 0.01
 
 
 def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
@@ -115,26 +159,35 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
     """Solve in balanced coordinates, then again (with centring) in coordinates where the first
     ``X_hat`` has a unit diagonal: balancing the data cannot see the directions in which the Lyapunov
     matrix must be large (for the suspension the augmented force state, ``X_uu ~ 1e6``), and a solve in
-    such coordinates ends 'optimal' far from the optimum. If the second solve fails, the first stands."""
-    eps, scaling = spec.solver.epsilon, spec.solver.scaling
-    first = LmiProblem(vertices, spec.objective, families, eps, scaling, input_limits=input_limit_set(spec))
-    raw = first.solve(spec.region, solver, timeout, backoff=0.0 if scaling else 0.01)
-    if scaling and raw.status != "optimal":
+    such coordinates ends 'optimal' far from the optimum. Every candidate is self-checked here: the best
+    point that passes the self-check is kept across all the retries (the centred one only if it passes
+    too), so an inaccurate re-solve never loses an optimum that certifies."""
+    scaling = spec.solver.scaling
+    first = _problem(spec, vertices, families)
+    raw = first.solve(spec.region, solver, timeout, backoff=0.0 if scaling else _backoff(spec))
+    if scaling and not _certifies(vertices, families, spec.region, raw):
         # also on 'infeasible': an infeasibility certificate found in badly scaled coordinates can be
         # numerical; a truly infeasible problem stays infeasible in every scaling.
         first, raw = _retry_scalings(spec, vertices, families, solver, timeout, first, raw)
-    if not scaling or raw.status != "optimal" or first.X.value is None or first.T is not None:
+    if not _certifies(vertices, families, spec.region, raw) and first.gain_radius is not None:
+        # the gain bound is a design device: if the bounded problem fails in every start, drop it
+        first, raw = _solve_rescaled(replace(spec, gain_bound=None), vertices, families, solver, timeout)
+        return first, replace(raw, note=f"the gain bound |lambda| < {gain_radius(spec):.4g} was dropped "
+                                        "(no start certified with it)")
+    if not scaling or not _certifies(vertices, families, spec.region, raw) or first.T is not None \
+            or first.X.value is None:
         return first, raw
     d = np.sqrt(np.clip(np.diag(first.X.value), 1e-12, None)) * first.t
     t = d / np.exp(np.mean(np.log(d)))
-    second = LmiProblem(vertices, spec.objective, families, eps, scaling, t=np.clip(t, 1e-8, 1e8), input_limits=input_limit_set(spec))
-    raw2 = second.solve(spec.region, solver, timeout)
+    # mu = gamma^2 normalized to 1 by the first optimum: the margin eps is then relative to gamma^2
+    g = float(np.sqrt(raw.mu)) if "hinf" in families and raw.mu and first.g == 1.0 else first.g
+    second = _problem(spec, vertices, families, t=np.clip(t, 1e-8, 1e8), performance_scale=g)
+    raw2 = second.solve(spec.region, solver, timeout, backoff=_backoff(spec))
     second.build_time_s += first.build_time_s
-    if raw2.status != "optimal":
+    if not _certifies(vertices, families, spec.region, raw2):
         return first, raw
-    return second, RawSolution(raw2.status, raw2.X, raw2.M, raw2.mu, raw2.objective_value,
-                               raw.solve_time_s + raw2.solve_time_s, raw.setup_time_s + raw2.setup_time_s,
-                               solver)
+    return second, replace(raw2, solve_time_s=raw.solve_time_s + raw2.solve_time_s,
+                           setup_time_s=raw.setup_time_s + raw2.setup_time_s, K=None, note=raw.note)
 
 
 def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
@@ -142,27 +195,25 @@ def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
                     ) -> tuple[LmiProblem, RawSolution]:
     """Other starting scalings when the balanced one fails numerically: balancing cannot see the scale
     of augmented states that couple only through ``B_aug`` (e.g. a plant in millimetres with forces in
-    newtons), and the H-inf output scaling ``xi`` may be off by orders of magnitude. The first
-    'optimal' wins; the answer is self-checked and certified like any other."""
+    newtons), and the H-inf output scaling ``xi`` may be off by orders of magnitude. The first answer
+    that passes the self-check wins; it is certified like any other."""
     starts = [None, riccati_scaling(vertices)]
     for t in starts:
         for factor in ((1e-3, 1e3) if t is None else (1.0, 1e-3, 1e3)):
             if "hinf" not in families and factor != 1.0:
                 continue
             try:
-                retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True,
-                                   t=t, xi_factor=factor, input_limits=input_limit_set(spec))
+                retry = _problem(spec, vertices, families, scaling=True, t=t, xi_factor=factor)
             except ValueError:
                 continue
             again = retry.solve(spec.region, solver, timeout, backoff=0.0)
-            if again.status == "optimal":
+            if _certifies(vertices, families, spec.region, again):
                 return retry, again
     g = performance_scale(vertices) if "hinf" in families else 1.0
     if g > 10.0:   # gamma is at least the static gain: keep mu = gamma^2 near 1 for the solver
-        retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True,
-                           performance_scale=g, input_limits=input_limit_set(spec))
-        again = retry.solve(spec.region, solver, timeout, backoff=0.01)
-        if again.status == "optimal":
+        retry = _problem(spec, vertices, families, scaling=True, performance_scale=g)
+        again = retry.solve(spec.region, solver, timeout, backoff=_backoff(spec))
+        if _certifies(vertices, families, spec.region, again):
             return retry, again
     return _solve_transformed(spec, vertices, families, solver, timeout, first, raw)
 
@@ -170,20 +221,49 @@ def _retry_scalings(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
 def _solve_transformed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
                        solver: str, timeout: float | None, first: LmiProblem, raw: RawSolution
                        ) -> tuple[LmiProblem, RawSolution]:
-    """Last start: the full Riccati congruence of the alpha-shifted system (:func:`riccati_transform`).
-    A nearly uncontrollable augmented mode (velocity feedback, small ``det(A)``) needs a Lyapunov
-    matrix far too ill-conditioned for any diagonal scaling; in these coordinates it is near ``I``."""
-    T = riccati_transform(vertices, spec.region.alpha or 0.0)
-    if T is None or not np.all(np.isfinite(T)):
-        return first, raw
+    """Last starts: full congruences in which a decay-rate certificate is ``X_hat = I``, the Riccati
+    one of the alpha-shifted system (:func:`riccati_transform`) and the shift-and-normalize Gramian
+    (:func:`mirror_transform`, for a large ``alpha``), each with the margins stated in the solver's and
+    then in the original coordinates (``original_margins``). A nearly uncontrollable augmented mode
+    (velocity feedback, small ``det(A)``) or a decay rate far beyond the plant's speeds needs a Lyapunov
+    matrix far too ill-conditioned for any diagonal scaling; in these coordinates it is near ``I``. ``min-gain``
+    that fails in every start is solved once more as ``feasible`` (same LMIs, no gain objective; the
+    solver note says so): the claim does not depend on the objective."""
     g = performance_scale(vertices) if "hinf" in families else 1.0
-    try:
-        retry = LmiProblem(vertices, spec.objective, families, spec.solver.epsilon, True, transform=T,
-                           performance_scale=g if g > 10.0 else 1.0, input_limits=input_limit_set(spec))
-    except (ValueError, np.linalg.LinAlgError):
-        return first, raw
-    again = retry.solve(spec.region, solver, timeout, backoff=0.01)
-    return (retry, again) if again.status == "optimal" else (first, raw)
+    alpha = spec.region.alpha or 0.0
+    objectives = [spec.objective] + ([Objective.FEASIBLE] if spec.objective is Objective.MIN_GAIN else [])
+    for objective in objectives:
+        starts = [(T, original) for T in (riccati_transform(vertices, alpha), mirror_transform(vertices, alpha))
+                  if T is not None and np.all(np.isfinite(T)) for original in (False, True)]
+        for T, original in starts:
+            try:
+                retry = _problem(spec, vertices, families, scaling=True, transform=T, objective=objective,
+                                 performance_scale=g if g > 10.0 else 1.0, original_margins=original)
+            except (ValueError, np.linalg.LinAlgError):
+                continue
+            again = retry.solve(spec.region, solver, timeout, backoff=_backoff(spec))
+            if _certifies(vertices, families, spec.region, again):
+                if objective is not spec.objective:
+                    again = replace(again, note=f"'{spec.objective.value}' failed numerically in every "
+                                                f"scaling; this point solves '{objective.value}'")
+                return retry, again
+    return first, raw
+
+
+def conditioning(vertices: tuple[PlantVertex, ...], K: np.ndarray, X: np.ndarray | None,
+                 bound: float | None) -> dict[str, float | None]:
+    """What the design asks of its hardware and of the checker (results.json ``conditioning``,
+    informational, recomputed by nobody's proof): ``||K||_2``, the largest closed-loop ``|lambda|`` and
+    eigenvector condition number over the vertices, ``cond(X)``, and the gain bound ``r_b`` used."""
+    lam_max, kappa_v = 0.0, 1.0
+    for v in vertices:
+        lam, V = np.linalg.eig(v.A - v.B @ K)
+        lam_max = max(lam_max, float(np.max(np.abs(lam))))
+        V = V / np.linalg.norm(V, axis=0)
+        kappa_v = max(kappa_v, float(np.linalg.cond(V)))
+    return {"gain_norm": float(np.linalg.norm(K, 2)), "max_abs_pole": lam_max,
+            "eigenvector_condition": kappa_v if np.isfinite(kappa_v) else None,
+            "cond_X": None if X is None else float(np.linalg.cond(X)), "gain_bound": bound}
 
 
 def audit(spec: DesignSpec) -> Design:
@@ -194,7 +274,8 @@ def audit(spec: DesignSpec) -> Design:
     K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
     return Design(spec=spec, augmented=augment(spec.plant, spec.feedback), K=K, K1=K1, K2=K2, K3=K3,
                   X=None, M=None, mu=None, epsilon=None, families=tuple(lmi_families(spec)),
-                  controller=realize(K, spec.plant, spec.feedback), solver=None, scaling=None)
+                  controller=realize(K, spec.plant, spec.feedback), solver=None, scaling=None,
+                  conditioning=conditioning(augment(spec.plant, spec.feedback), K, None, None))
 
 
 def _raise_for_status(raw: RawSolution, spec: DesignSpec, vertices: tuple[PlantVertex, ...],

@@ -68,6 +68,17 @@ def _gain_words(result: dict[str, Any]) -> str:
     return "; ".join(parts)
 
 
+def _conditioning_words(result: dict[str, Any]) -> str:
+    """The design's conditioning as lmifb recorded it (informational; results.json ``conditioning``)."""
+    c = result.get("conditioning") or {}
+    if not c:
+        return ""
+    bound = c.get("gain_bound")
+    return (f"; conditioning: largest closed-loop |λ| {number(c.get('max_abs_pole'), 4)}, eigenvector "
+            f"condition {number(c.get('eigenvector_condition'), 3)}, cond(X) {number(c.get('cond_X'), 3)}, "
+            + (f"gain bound |λ| < {number(bound, 4)} imposed" if bound is not None else "no gain bound"))
+
+
 def pole_rows(result: dict[str, Any]) -> list[dict[str, str]]:
     """Per vertex: the slowest pole, the largest modulus and the widest angle, against the region."""
     region = (result.get("design") or {}).get("region") or {}
@@ -136,6 +147,6 @@ def input_words(result: dict[str, Any]) -> list[str]:
 
 def summary(result: dict[str, Any]) -> dict[str, Any]:
     """``{"gain", "poles", "gamma", "inputs"}`` display strings for the top of the report."""
-    return {"gain": _gain_words(result), "poles": pole_rows(result),
+    return {"gain": _gain_words(result) + _conditioning_words(result), "poles": pole_rows(result),
             "gamma": gamma_words(result, explain=True),
             "inputs": input_words(result)}

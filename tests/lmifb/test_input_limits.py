@@ -112,6 +112,7 @@ def test_issue_11_suspension_alpha_12_is_not_certified(tmp_path):
     needed ~1e5-1e6 N against u_max = 39.2 N. A run above u_max now fails ``limits.u1.simulations``."""
     doc = json.loads((EXAMPLES / "quanser_suspension_position.json").read_text())
     doc["region"] = {"alpha": 12, "radius": None, "theta_deg": None}
+    doc["gain_bound"] = None   # the issue's setting: the paper's LMIs alone (the default bound gives 7e3 N)
     path = tmp_path / "alpha12.json"
     path.write_text(json.dumps(doc))
     outcome = run_cli([path, "--out", tmp_path / "out", "--json", "--no-pdf", "--no-html"])
