@@ -123,12 +123,11 @@ def _linear_matrices(plant: Mapping[str, Any], point: Mapping[str, Any]) -> dict
 def _nonlinear_rhs(sources: list[str], dims: tuple[int, int, int], params: Mapping[str, float]):
     n, m, p = dims
     exprs = [Expression(s, model_names(n, m, p, list(params))) for s in sources]
+    names = [f"x{i + 1}" for i in range(n)] + [f"u{i + 1}" for i in range(m)] + [f"w{i + 1}" for i in range(p)]
 
     def rhs(x: np.ndarray, u: np.ndarray, w: np.ndarray) -> np.ndarray:
-        env = dict(params)
-        env.update({f"x{i + 1}": float(v) for i, v in enumerate(x)})
-        env.update({f"u{i + 1}": float(v) for i, v in enumerate(u)})
-        env.update({f"w{i + 1}": float(v) for i, v in enumerate(w)})
+        env = dict(params)      # called once per step of the integrator: names built once, above
+        env.update(zip(names, np.concatenate([x, u, w]).tolist(), strict=True))
         return np.array([float(e.evaluate(env)) for e in exprs])
 
     return rhs
