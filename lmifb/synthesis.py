@@ -84,7 +84,8 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
         n_aug = design_vertices[0].A.shape[0]
         order, failures = solver_order(solver, name, n_aug), []
         for name in order:
-            problem, raw = _solve_rescaled(spec, design_vertices, families, name, timeout)
+            once = _solve_sdpa_once(spec, design_vertices, families, timeout) if name == "SDPA" else None
+            problem, raw = once or _solve_rescaled(spec, design_vertices, families, name, timeout)
             if raw.status == "optimal" or (raw.status in _INFEASIBLE and name != "SDPA"):
                 break                 # Clarabel's infeasible: the dual certificate is looked for below
             failures.append(f"{name} returned '{raw.status[:120]}'")
@@ -152,6 +153,20 @@ def _backoff(spec: DesignSpec) -> float:
     """Centring back-off on the objective: ``mu = gamma^2`` within 0.1 % (``gamma`` within 0.05 %) for
     H-inf, whose value is the claim; 1 % for the gain bound of ``min-gain`` and for ``feasible``."""
     return 1e-3 if spec.objective is Objective.HINF else 0.01
+
+
+def _solve_sdpa_once(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
+                     timeout: float | None) -> tuple[LmiProblem, RawSolution] | None:
+    """One balanced SDPA solve, kept when it passes the self-check: SDPA's answer carries its own
+    optimality certificate (the duality gap, at most 1e-3 or the point is not taken, lmifb/_sdpa.py), so
+    the rescaled re-solve of :func:`_solve_rescaled`, which moves a point nearer an optimum it cannot
+    measure, would only double the cost (it is ~95 % SDP iterations at n_aug >= 20,
+    benchmarks/PROFILES.md). ``None`` sends the design through :func:`_solve_rescaled` as any other."""
+    if not spec.solver.scaling:
+        return None
+    first = _problem(spec, vertices, families)
+    raw = first.solve(spec.region, "SDPA", timeout, backoff=0.0)
+    return (first, raw) if _certifies(vertices, families, spec.region, raw) else None
 
 
 def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],

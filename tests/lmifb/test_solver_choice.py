@@ -90,3 +90,30 @@ def test_an_sdpa_design_is_certified() -> None:
         assert np.max(np.linalg.eigvals(v.A - v.B @ design.K).real) < -alpha
     cert = proofs_check.verify(json.loads(json.dumps(design.to_json())))
     assert cert.verdict.value == "certified", [c.id for c in cert.checks if not c.passed]
+
+
+def _chain_plant(q: int) -> lmifb.PolytopicPlant:
+    """``q`` unit masses and springs, light damping, force at the last mass, mass ``q`` in [0.8, 1.2]."""
+    K = 2 * np.eye(q) - np.eye(q, k=1) - np.eye(q, k=-1)
+    K[-1, -1] = 1.0
+    verts = []
+    for m_last in (0.8, 1.2):
+        Minv = np.diag([1.0] * (q - 1) + [1.0 / m_last])
+        A = np.block([[np.zeros((q, q)), np.eye(q)], [-Minv @ K, -0.05 * Minv @ K]])
+        B = np.vstack([np.zeros((q, 1)), Minv[:, [q - 1]]])
+        H = np.vstack([np.zeros((q, 1)), Minv[:, [0]]])
+        C = np.vstack([np.eye(1, 2 * q, q - 1), np.zeros((1, 2 * q))])
+        verts.append({"A": A, "B": B, "H": H, "C": C, "D": np.array([[0.0], [0.1]])})
+    return lmifb.plant_from_vertices(verts, positions=q)
+
+
+@needs_sdpa
+def test_from_the_size_threshold_sdpa_designs_in_one_solve() -> None:
+    spec = lmifb.DesignSpec(name="chain", plant=_chain_plant(5), feedback=lmifb.Feedback.POSITION,
+                            region=lmifb.Region(alpha=0.02), objective=lmifb.Objective.HINF)
+    design = lmifb.synthesize(spec)
+    assert design.K.shape[1] >= choice.SDPA_FIRST_SIZE
+    assert design.solver.name == "SDPA"
+    assert design.solver.note.startswith("SDPA first: n_aug = 11 >= ")
+    for v in design.augmented:
+        assert np.max(np.linalg.eigvals(v.A - v.B @ design.K).real) < -0.02
