@@ -12,7 +12,8 @@ Equation numbers refer to the paper in ``../shared/paper/``. Steps, each with it
   and ``feasible``, whose LMIs are homogeneous in ``(X, M)``). ``gain_radius`` adds LMI (15) at that
   radius (the gain bound of docs/design-format.md; it shapes the design and is not a claim).
 * **solve** (:meth:`LmiProblem.solve`): phase 1 reaches the optimum; phase 2 moves to the analytic centre
-  of {objective <= (1 + backoff) optimum} (kept only if it is at least as good a certificate). The
+  of {objective <= (1 + backoff) optimum}, or, when that log-det problem is inaccurate, to the point of
+  largest common LMI margin there (kept only if it is at least as good a certificate). The
   region values are ``cp.Parameter`` s, so a sweep over alpha or r re-uses the compiled problems (DPP).
 """
 
@@ -383,6 +384,20 @@ class LmiProblem:
             self.centre = cp.Problem(cp.Maximize(sum(terms)), cons)
         return self.centre
 
+    def _margin_problem(self, cp: Any) -> Any:
+        """Phase 2 without exponential cones (the fallback when the log-det centre is inaccurate):
+        maximize the common extra margin ``t`` of every LMI, ``L_k + eps_k <= -t E_k``, within the same
+        objective cap and ``X <= x_cap I``. A linear SDP; built on first use, then re-used (DPP)."""
+        if getattr(self, "margin_problem", None) is None:
+            n = self.X.shape[0]
+            self.extra = cp.Variable(nonneg=True, name="extra_margin")
+            cons = self._base(cp) + [self.goal <= self.cap, self.X << self.x_cap * np.eye(n)]
+            cons += [L + self.extra * (eps_i / self.epsilon) << -eps_i for L, eps_i in self._lmi_list]
+            if self._gain_constraint is not None:
+                cons.append(self._gain_constraint)
+            self.margin_problem = cp.Problem(cp.Maximize(self.extra), cons)
+        return self.margin_problem
+
     def _centre(self, value: float, backoff: float, solver: str, opts: dict[str, Any]) -> float:
         """Move the phase-1 point to the analytic centre of {objective <= (1 + backoff) optimum}, so
         that the certificate does not sit on the boundary of the feasible set. If the solver cannot
@@ -397,18 +412,22 @@ class LmiProblem:
         self.cap.value = max(float(value), 0.0) * (1 + backoff) + 1e-12
         assert self.X.value is not None                   # only called after an optimal phase 1
         self.x_cap.value = 10.0 * float(np.linalg.eigvalsh(self.X.value)[-1])
-        centre = self._centre_problem(cp)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", UserWarning)   # an inaccurate centre is discarded
-                centre.solve(solver=solver, **opts)
-            ok = centre.status == "optimal" and self._margins_hold()
-        except cp.error.SolverError:
-            ok = False
-        if not ok:
+        spent = 0.0
+        for build in (self._centre_problem, self._margin_problem):   # log-det centre, then max margin
+            centre = build(cp)
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", UserWarning)   # an inaccurate centre is discarded
+                    centre.solve(solver=solver, **opts)
+                ok = centre.status == "optimal" and self._margins_hold()
+            except cp.error.SolverError:
+                ok = False
+            if ok:
+                return spent + _stat_time(centre)
+            spent += _stat_time(centre)
             for var, val in keep.items():
                 var.value = val
-        return _stat_time(centre) if ok else 0.0
+        return 0.0
 
     def _margins_hold(self) -> bool:
         for L, eps_i in self._lmi_list:

@@ -71,7 +71,11 @@ class Design:
 
     @property
     def gamma(self) -> float | None:
-        """Guaranteed H-inf cost ``sqrt(mu)`` of Theorem 1 (None without the H-inf objective)."""
+        """Guaranteed H-inf cost ``sqrt(mu)`` of Theorem 1 (None without the H-inf objective); for a
+        parameter-dependent certificate the stored ``gamma`` (rounded up so that ``gamma^2 >= mu``
+        exactly, lmifb/_pdlf_synthesis.py), so that the design and its results.json state one number."""
+        if self.certificate is not None and self.certificate.get("gamma") is not None:
+            return float(self.certificate["gamma"])
         return None if self.mu is None else float(np.sqrt(self.mu))
 
     def __eq__(self, other: object) -> bool:
