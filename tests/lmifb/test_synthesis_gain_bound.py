@@ -142,3 +142,13 @@ def test_min_gain_falls_back_to_feasible_when_it_fails_everywhere(monkeypatch: p
     design = lmifb.synthesize(spec, solver="CLARABEL")
     assert design.solver is not None and "this point solves 'feasible'" in (design.solver.note or "")
     assert np.max(_closed_loop_poles(design).real) < -0.5
+
+
+def test_the_report_summary_states_the_conditioning_and_the_bound() -> None:
+    from reports._summary import summary
+
+    doc = json.loads(json.dumps(lmifb.synthesize(load_design(_doc()), solver="CLARABEL").to_json()))
+    words = summary(doc)["gain"]
+    assert "cond(X)" in words and "eigenvector condition" in words and "gain bound |λ| < 14.14 imposed" in words
+    doc["conditioning"]["gain_bound"] = None
+    assert "no gain bound" in summary(doc)["gain"]
