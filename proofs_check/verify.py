@@ -21,6 +21,7 @@ import numpy as np
 
 from ._check import Certificate, Check
 from ._data import ResultData, ResultFormatError, parse_result
+from ._layers import reconcile_lmi_layers
 from .scope import Scope, derive_scope
 
 __all__ = ["verify", "verify_file", "ResultFormatError"]
@@ -158,6 +159,7 @@ def verify(result: dict[str, Any], grid_points: int = 2000, exact: bool = True,
                                parametric=_parametric_of(stored, scope, design))
     for family, run in _families(data, grid_points, exact):
         checks.extend(_guarded(family, run))
+    checks = reconcile_lmi_layers(checks)   # one layer's proof decides what the other could not
     return Certificate.from_checks(checks, _scope_words(data, scope, checks))
 
 
