@@ -96,7 +96,13 @@ class LmifbDesignItem(pytest.Item):
             doc = check_design(self.path, simulate=not config.getoption("lmifb_no_simulate"),
                                timeout=config.getoption("lmifb_timeout"))
         except LmifbError as exc:
-            self._refused(outcome_of(exc).value, str(exc))
+            from lmifb.design_file import read_json_file
+
+            try:   # the design file itself, so that an infeasibility is proved for it (or not)
+                raw = read_json_file(self.path)
+            except LmifbError:
+                raw = None
+            self._refused(outcome_of(exc, raw).value, str(exc))
             return
         cert = doc["certificate"]
         if cert["verdict"] == "certified":

@@ -83,11 +83,18 @@ def canonical_sha256(doc: Any) -> str:
 def _entry_text(value: Any) -> str:
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise ScopeError(f"matrix entry {value!r} is neither a number nor an expression")
+    if isinstance(value, int) and abs(value) < 2 ** 53:
+        return str(value)          # an integer is exact (a float's repr would read as a decimal)
     return value if isinstance(value, str) else repr(float(value))
 
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _RESERVED = {"pi", "sqrt", "sin", "cos", "exp"}
+
+
+def _exact_number(x: Any) -> float:
+    """``x`` as a float, except an integer below 2^53, kept (it is exact; mypy: an int is a float)."""
+    return x if isinstance(x, int) and not isinstance(x, bool) and abs(x) < 2 ** 53 else float(x)
 
 
 def _parameters_from(raw: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
@@ -101,10 +108,10 @@ def _parameters_from(raw: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
             lo, hi = (spec["value"], spec["value"]) if "value" in spec else (spec["min"], spec["max"])
         else:
             lo = hi = spec
-        lo, hi = float(lo), float(hi)
-        if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+        if not (math.isfinite(float(lo)) and math.isfinite(float(hi))) or float(lo) > float(hi):
             raise ScopeError(f"parameter {name!r}: bounds [{lo}, {hi}] are not a finite interval")
-        out[str(name)] = (lo, hi)
+        # an integer bound is kept as such: Interval.decimal reads it exactly (a float is widened)
+        out[str(name)] = (_exact_number(lo), _exact_number(hi))
     return out
 
 
@@ -369,8 +376,10 @@ def _binding(data: ResultData, design: Mapping[str, Any]) -> Check:
         if (want is None) != (got is None) or (want is not None and float(want) != got):
             problems.append(f"region.{key} {want!r} vs stored {got!r}")
     problems += _binding_names(data, design) + _binding_limits(data, design)
-    if "objective" in design and design["objective"] != data.objective:
-        problems.append(f"objective {design['objective']!r} vs stored {data.objective!r}")
+    objective = design_objective(design)
+    if objective != data.objective:
+        problems.append(f"objective {objective!r} (the design's{'' if 'objective' in design else ', by default'})"
+                        f" vs stored {data.objective!r}")
     gain = (design.get("gain") or {}).get("K")
     if gain is not None:
         try:
@@ -383,6 +392,21 @@ def _binding(data: ResultData, design: Mapping[str, Any]) -> Check:
         problems.append("the stored gain is an audit gain but the design gives none")
     return _check("scope.binding", "the results document was made from the given design", not problems,
                   {"design_sha256": mine, "stored_sha256": stored, "problems": problems})
+
+
+def design_objective(design: Mapping[str, Any]) -> Any:
+    """The objective a design asks for: its ``objective``, else the default lmifb applies, derived here
+    from the design's own fields -- ``"hinf"`` when it has H-inf data (a disturbance, columns of
+    ``plant.H``, and a performance output, rows of ``output.C``), else ``"min-gain"``."""
+    if design.get("objective"):
+        return design["objective"]
+    plant, output = design.get("plant") or {}, design.get("output") or {}
+    first = (plant.get("vertices") or [{}])[0] if isinstance(plant.get("vertices"), list) else {}
+    first = first if isinstance(first, Mapping) else {}
+    H, C = plant.get("H", first.get("H")), output.get("C", first.get("C"))
+    p = len(H[0]) if isinstance(H, list) and H and isinstance(H[0], list) else 0
+    ny = len(C) if isinstance(C, list) else 0
+    return "hinf" if p > 0 and ny > 0 else "min-gain"
 
 
 def _binding_names(data: ResultData, design: Mapping[str, Any]) -> list[str]:
@@ -469,4 +493,5 @@ def derive_scope(data: ResultData, design: Mapping[str, Any] | None = None) -> S
                  scope.parameters, tuple(checks))
 
 
-__all__ = ["Coordinate", "MAX_VERTICES", "Scope", "ScopeError", "canonical_sha256", "derive_scope"]
+__all__ = ["Coordinate", "MAX_VERTICES", "Scope", "ScopeError", "canonical_sha256", "derive_scope",
+           "design_objective"]

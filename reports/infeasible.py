@@ -24,11 +24,20 @@ def headline(doc: dict[str, Any]) -> tuple[str, str]:
     """(word, sentence) of the header."""
     cert = doc.get("certificate") or {}
     again = "" if cert.get("reverified", True) else " (stored verdict, not re-verified)"
+    exact = (_checks(doc).get("infeasibility.exact-corners") or {}).get("status")
     if _proved(doc):
+        where = ("at the design's corner plants (exact binary64 numbers, bound to the design file)"
+                 if exact == "pass" else "at the stored plant vertices (a claim about them only: that they "
+                 "are the design's exact corners was not checked, see lmifb verify --design)")
         return ("INFEASIBLE — proved by dual certificate",
-                "The LMIs of Theorems 1-2 have no solution for this region at these plant vertices: a dual "
+                f"The LMIs of Theorems 1-2 have no solution for this region {where}: a dual "
                 "(Farkas) certificate was verified in exact arithmetic by proofs_check" + again
                 + ". No controller can be certified by this method until a constraint is relaxed.")
+    if exact not in (None, "pass") and (_checks(doc).get("infeasibility.proof") or {}).get("status") == "pass":
+        return ("INCONCLUSIVE — infeasible at the rounded corner plants only",
+                "The LMIs at the rounded corner plants are infeasible (dual certificate verified" + again
+                + "); the design's corners are not exactly representable, so infeasibility of the design "
+                "itself is not proved. The design is inconclusive: neither certified nor proved impossible.")
     return ("NOT CERTIFIED — solver reported infeasibility without proof",
             "The solver reported the LMIs infeasible, but no dual certificate bound to this design was "
             "verified" + again + ". The design is inconclusive: neither certified nor proved impossible.")
@@ -72,7 +81,7 @@ def _finding(probe: dict[str, Any], checks: dict[str, dict[str, Any]]) -> tuple[
     """(words, css class) of what a probe found, with what proves it."""
     found = probe.get("finding")
     if found == "feasible":
-        return "feasible (solver point passes the self-check)", "pass"
+        return "feasible per solver (its point passes lmifb's self-check; evidence, not proved)", "pass"
     if found == "infeasible-certificate":
         check = checks.get(f"diagnosis.{probe.get('id')}") or {}
         status = check.get("status")
@@ -80,6 +89,9 @@ def _finding(probe: dict[str, Any], checks: dict[str, dict[str, Any]]) -> tuple[
             return "INFEASIBLE — proved by dual certificate", "fail"
         if status == "fail":
             return "infeasible per solver; its certificate was refused by proofs_check", "inconclusive"
+        if "rounded corner plants" in str((check.get("evidence") or {}).get("reason", "")):
+            return ("infeasible at the rounded corner plants (certificate verified there); not proved "
+                    "for the design, whose corners are not exact"), "inconclusive"
         return "infeasible per solver; certificate found, not verified", "inconclusive"
     if found == "infeasible-unproved":
         return "infeasible per solver, not proved", "inconclusive"
@@ -103,9 +115,13 @@ def _value(b: dict[str, Any], end: str) -> str:
 
 
 def _end_words(b: dict[str, Any], end: str, checks: dict[str, dict[str, Any]]) -> str:
+    """What backs one end of a bisection: only what proofs_check proved is called proved, and only
+    when it also bound the printed value to that probe (``diagnosis.bracket:<parameter>``)."""
     probe = b.get(end)
     if probe is None:
         return "none found"
+    if (checks.get(f"diagnosis.bracket:{b.get('parameter')}") or {}).get("status") != "pass":
+        return "not bound: the printed value is not that of the probe behind it (no proof is shown)"
     return _finding(probe, checks)[0]
 
 

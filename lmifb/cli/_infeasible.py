@@ -18,7 +18,7 @@ from typing import Any
 
 from lmifb.errors import InfeasibleError, SolverError
 
-from ._outcomes import Outcome, exit_code
+from ._outcomes import Outcome, exit_code, infeasible_message
 from ._outputs import write_output_folder
 from ._progress import Progress
 
@@ -83,9 +83,10 @@ def summary(doc: dict[str, Any], out: Path | None) -> str:
 
 
 def write_infeasible(args: Any, exc: BaseException, spec: Any, out: Path, reports: bool,
-                     progress: Progress | None = None, design: Any = None) -> int:
+                     progress: Progress | None = None, design: Any = None, source: str | None = None) -> int:
     """Diagnose, certify (bound to the parsed ``design`` file, when given), render and write the
-    folder of an infeasible design; the exit code."""
+    folder of an infeasible design; the exit code. With ``source``, the verdict's line goes to stderr
+    (proved only when proofs_check proved it for the design)."""
     from lmifb.diagnosis import BUDGET_S, diagnose_infeasibility
 
     timeout = getattr(args, "timeout", None)
@@ -95,6 +96,8 @@ def write_infeasible(args: Any, exc: BaseException, spec: Any, out: Path, report
         diagnosis = diagnose_infeasibility(spec, solver=getattr(args, "solver", None), budget_s=budget)
     with progress.stage("proving the certificates with proofs_check"):
         doc = certify_infeasible(infeasible_document(spec, exc, diagnosis), design)
+    if source is not None:
+        print(infeasible_message(exc, source, doc["certificate"]), file=sys.stderr)
     code = exit_code(doc["certificate"]["verdict"])
     written: Path | None = out
     try:

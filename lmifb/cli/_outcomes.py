@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import enum
 import json
+from typing import Any
 
 from lmifb.errors import AssumptionError, DesignFileError, InfeasibleError, LmifbError
 
@@ -48,18 +49,19 @@ def exit_code(outcome: Outcome | str) -> int:
     return EXIT_CODE[Outcome(outcome)][0]
 
 
-def outcome_of(exc: BaseException) -> Outcome:
-    """The outcome of a command that stopped with ``exc``.
+def outcome_of(exc: BaseException, design: Any = None) -> Outcome:
+    """The outcome of a command that stopped with ``exc`` (on the parsed design file ``design``).
 
     Refused input (the design file, the plant's assumptions) is ``BAD_INPUT``; infeasible LMIs are a
-    proof that nothing can be certified (``NOT_CERTIFIED``) only when proofs_check verifies their dual
-    certificate (:func:`proved_infeasible`); an unproved infeasibility, a solver failure, a time-out or
-    any other lmifb error leaves the question open (``INCONCLUSIVE``) -- never ``CERTIFIED``.
+    proof that nothing can be certified (``NOT_CERTIFIED``) only when proofs_check proves their dual
+    certificate for ``design`` itself (:func:`proved_infeasible`); an unproved infeasibility, a solver
+    failure, a time-out or any other lmifb error leaves the question open (``INCONCLUSIVE``) -- never
+    ``CERTIFIED``.
     """
     if isinstance(exc, (DesignFileError, AssumptionError)):
         return Outcome.BAD_INPUT
     if isinstance(exc, InfeasibleError):
-        return Outcome.NOT_CERTIFIED if proved_infeasible(exc) else Outcome.INCONCLUSIVE
+        return Outcome.NOT_CERTIFIED if proved_infeasible(exc, design) else Outcome.INCONCLUSIVE
     if isinstance(exc, KeyboardInterrupt):
         return Outcome.INTERRUPTED
     if isinstance(exc, (LmifbError, DeadlineExceeded)):
@@ -67,9 +69,9 @@ def outcome_of(exc: BaseException) -> Outcome:
     raise TypeError(f"{type(exc).__name__} is not an outcome of lmifb; it is a bug") from exc
 
 
-def proved_infeasible(exc: InfeasibleError) -> bool:
+def _certificate_proved(exc: InfeasibleError) -> bool:
     """``proofs_check.check_infeasibility`` passes every check of the certificate attached to ``exc``
-    (its Farkas certificate, proved in exact arithmetic); computed once per exception."""
+    (at the vertices it carries; computed once per exception)."""
     cached = getattr(exc, "_proved_by_proofs_check", None)
     if cached is None:
         cert = getattr(exc, "certificate", None)
@@ -83,10 +85,37 @@ def proved_infeasible(exc: InfeasibleError) -> bool:
     return bool(cached)
 
 
-def infeasible_message(exc: InfeasibleError, source: str) -> str:
-    """The line printed for an :class:`InfeasibleError`: proved (exit 1) or not (exit 3)."""
-    if proved_infeasible(exc):
+def proved_infeasible(exc: InfeasibleError, design: Any = None) -> bool:
+    """The design file ``design`` (parsed) is proved infeasible: its certificate passes
+    ``proofs_check.check_infeasibility`` *and* ``proofs_check.infeasible_result`` binds it to ``design``
+    -- the document is the design's and its vertices are exactly the design's corners, exact binary64
+    numbers (a Farkas certificate proves infeasibility only for the exact data it is checked on).
+    Without ``design`` that cannot be decided: ``False``."""
+    if design is None or not _certificate_proved(exc):
+        return False
+    from lmifb.design_file import load_design
+
+    from ._infeasible import certify_infeasible, infeasible_document
+
+    try:
+        spec = load_design(design)
+    except LmifbError:
+        return False
+    doc = certify_infeasible(infeasible_document(spec, exc, None), design)
+    return bool(doc["certificate"]["verdict"] == "not-certified")
+
+
+def infeasible_message(exc: BaseException, source: str, verdict: Any = None) -> str:
+    """The line printed for an infeasibility, from the certificate ``verdict`` proofs_check gave the
+    design's document (a dict; ``None``: not certified yet, so not proved)."""
+    if verdict and verdict.get("verdict") == "not-certified":
         return f"{source}: infeasible (proved: dual certificate verified): {exc}"
+    exact = next((c for c in (verdict or {}).get("checks") or []
+                  if c.get("id") == "infeasibility.exact-corners"), None)
+    if exact is not None and exact.get("status") != "pass":
+        return (f"{source}: inconclusive: the LMIs at the rounded corner plants are infeasible (dual "
+                "certificate verified); the design's corners are not exactly representable, so "
+                f"infeasibility of the design itself is not proved ({exc})")
     return (f"{source}: inconclusive: the solver reported infeasibility, but no dual certificate was "
             f"verified by proofs_check ({exc})")
 

@@ -236,10 +236,10 @@ def _write_infeasible(args: Any, exc: BaseException, source: str, reports: bool,
                       progress: Progress | None = None) -> int:
     """An infeasible design still gets its output folder: results.json with the diagnosis and the
     certificate, and (``reports``) its report; :mod:`lmifb.cli._infeasible`."""
-    _log(_failure_message(exc, source, getattr(args, "timeout", None)))
     spec = load_design(source)
     out = Path(args.out) if getattr(args, "out", None) else _default_out(spec.name)
-    return _infeasible.write_infeasible(args, exc, spec, out, reports, progress, _design_document(source))
+    return _infeasible.write_infeasible(args, exc, spec, out, reports, progress, _design_document(source),
+                                        source=str(source))
 
 
 def _design_document(source: Any) -> dict[str, Any] | None:

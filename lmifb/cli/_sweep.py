@@ -137,7 +137,7 @@ def run_point(task: tuple[int, dict[str, Any], dict[str, Any]]) -> dict[str, Any
         result, cert = outputs
     except Exception as exc:   # noqa: BLE001 - every failure of a point is that point's outcome
         try:
-            outcome = outcome_of(exc)
+            outcome = outcome_of(exc, doc)
         except TypeError:
             raise exc from None
         return {**row, "outcome": outcome.value, "exit_code": exit_code(outcome),

@@ -91,7 +91,7 @@ def run_design_file(raw: dict[str, Any], *, simulate_and_certify: bool = True) -
     try:
         doc = design(load_design(raw)).to_json()
     except LmifbError as exc:
-        outcome = outcome_of(exc)
+        outcome = outcome_of(exc, raw)
         error = f"infeasible: {exc}" if isinstance(exc, InfeasibleError) else str(exc)
         return {"doc": None, "exit_code": exit_code(outcome), "verdict": outcome.value, "error": error}
     if not simulate_and_certify:

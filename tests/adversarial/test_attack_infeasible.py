@@ -1,7 +1,8 @@
 """Attacks on the stored infeasible result (``lmifb/infeasible/v1``) and on ``lmifb verify`` of it.
 
-A genuine infeasible results.json is produced with the CLI (the pendulum of Section V-A with
-alpha = 10 < |s| < r = 10.5, as in tests/lmifb/cli/test_infeasible_outputs.py) and then edited. The
+A genuine infeasible results.json is produced with the CLI (the pendulum of Section V-A, with exact
+binary64 data, and alpha = 10 < |s| < r = 10.5, as in tests/lmifb/cli/test_infeasible_outputs.py) and
+then edited. The
 *truth* of every claim is established here, independently of lmifb and proofs_check: feasible LMIs by
 an explicit point (closed form, or cvxpy directly) whose LMI blocks are checked negative definite
 with mpmath at 60 digits on the exact binary values; infeasible ones by a Farkas certificate written
@@ -23,7 +24,7 @@ import cvxpy as cp
 import mpmath
 import numpy as np
 import pytest
-from _cli_helpers import mutated, run_cli, write_design
+from _cli_helpers import EXACT_PENDULUM_PLANT, mutated, run_cli, write_design
 
 from proofs_check.infeasible_result import verify_infeasible
 from proofs_check.scope import canonical_sha256
@@ -34,9 +35,12 @@ REGION = {"alpha": 10, "radius": 10.5}
 # ------------------------------------------------------------------ documents made by the CLI
 @pytest.fixture(scope="module")
 def pendulum(tmp_path_factory) -> dict:
-    """The genuine proved-infeasible results.json of the pendulum (alpha = 10, r = 10.5)."""
+    """The genuine proved-infeasible results.json of the exact pendulum (alpha = 10, r = 10.5)."""
     tmp = tmp_path_factory.mktemp("adv-pendulum")
-    design = write_design(tmp, mutated("pendulum_position", region=REGION))
+    design = write_design(
+        tmp,
+        mutated("pendulum_position", region=REGION, plant=EXACT_PENDULUM_PLANT, simulations=None),
+    )
     res = run_cli([design, "--out", tmp / "out", "--no-pdf", "--no-html", "--no-simulate"])
     assert res.code == 1, res.err
     return json.loads((tmp / "out" / "results.json").read_text())
@@ -238,12 +242,6 @@ def test_premise_the_sign_document_is_bound_to_the_design_file(sign_doc):
     assert [{"A": v["A"], "B": v["B"]} for v in sign_doc["plant"]["vertices"]] == SIGN_VERTICES
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ATTACK: scope.binding skips the objective when the design file "
-    "omits it; a forged objective 'hinf' lets a stability certificate prove a feasible "
-    "min-gain design infeasible (lmifb verify --design exit 1)",
-)
 def test_forged_objective_does_not_prove_a_feasible_design_infeasible(sign_doc, tmp_path):
     code, payload = _verify(sign_doc, tmp_path, SIGN_DESIGN)
     assert not _proved(code, payload), payload["checks"]
@@ -385,12 +383,6 @@ def test_premise_the_design_is_feasible_and_the_stored_vertices_are_not():
     assert np.max(np.abs(stored - designed)) / 3 < 1e-9
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ATTACK: consistency.scope-vertices accepts stored vertices within "
-    "1e-9 of the design's corners, the certificate is proved for the stored ones: a design "
-    "feasible by 2.3e-10 is 'proved infeasible' (lmifb verify --design exit 1)",
-)
 def test_vertices_within_the_tolerance_do_not_prove_a_feasible_design_infeasible(
     knife_doc, tmp_path
 ):
@@ -427,12 +419,6 @@ def test_premise_the_literal_design_is_feasible_and_its_binary64_rounding_is_not
     assert not _alpha_one_feasible(Fraction(2), Fraction(3))  # eigenvalue -1 on Re s = -alpha
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ATTACK: the infeasibility certificate is proved at the corner midpoints only; a design "
-    "whose decimal literals are feasible by 1e-17 is 'proved infeasible' from their binary64 "
-    "rounding (lmifb verify --design exit 1, stored vertices = the checker's own midpoints)",
-)
 def test_corner_enclosure_is_respected_by_the_infeasibility_proof(literal_doc, tmp_path):
     code, payload = _verify(literal_doc, tmp_path, LITERAL_DESIGN)
     assert not _proved(code, payload), payload["checks"]
@@ -449,12 +435,6 @@ def test_premise_alpha_alone_and_radius_alone_are_feasible(pendulum):
     assert _feasible(vertices, radius=10.5)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ATTACK: a diagnosis probe labelled families=['alpha'] (alpha alone) "
-    "is 'proved infeasible' by the full alpha+radius certificate: the probe's families are "
-    "never compared with the region / the certificate's families",
-)
 def test_probe_families_are_bound_to_the_certificate(pendulum, tmp_path):
     doc = copy.deepcopy(pendulum)
     probe = _probe(doc, "alone:alpha")
@@ -500,12 +480,6 @@ def test_premise_alpha_2_5_with_the_disk_is_feasible(pendulum):
     assert _feasible(vertices, alpha=2.5, radius=10.5)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ATTACK: the bisection bracket's infeasible_value is not bound to "
-    "its probe's region: the report says alpha = 2.5 is 'INFEASIBLE - proved by dual "
-    "certificate' (the certificate is for alpha = 4.497)",
-)
 def test_bracket_values_are_bound_to_their_certificates(pendulum):
     from lmifb.cli._infeasible import certify_infeasible
     from reports.infeasible import bracket_rows
@@ -564,7 +538,7 @@ def _region_relaxed_in_both(alpha: float):
 
 
 def _certificate_of_the_radius_bracket(doc):
-    """The certificate of r = 22.4509 (alpha = 10) relabelled as the feasible end r = 22.456."""
+    """The certificate of the radius bracket's infeasible end relabelled as its feasible end."""
     b = next(b for b in doc["diagnosis"]["brackets"] if b["parameter"] == "radius")
     cert = copy.deepcopy(b["infeasible"]["certificate"])
     cert["region"]["radius"] = doc["design"]["region"]["radius"] = b["feasible_value"]
@@ -642,8 +616,8 @@ def test_controls_a_rescaled_or_rounded_certificate_still_proves_the_true_claim(
 
 def test_a_feasible_design_with_an_infeasible_documents_design_file_is_refused(pendulum, tmp_path):
     """The pendulum document verified against the same design with a feasible region (alpha = 2, r = 40,
-    the shipped example), its sha256 forged to match: the region binding refuses it."""
-    design = mutated("pendulum_position")
+    the shipped example's), its sha256 forged to match: the region binding refuses it."""
+    design = mutated("pendulum_position", plant=EXACT_PENDULUM_PLANT, simulations=None)
     doc = _main_only(pendulum)
     doc["design"]["source_sha256"] = canonical_sha256(design)
     code, payload = _verify(doc, tmp_path, design)
@@ -657,3 +631,23 @@ def test_region_as_nan_is_not_proved(pendulum, tmp_path):
     path.write_text(text)
     res = run_cli(["verify", path, "--json"], verify=False)
     assert res.code != 1 or json.loads(res.out)["status"] != "proved"
+
+
+def test_a_bracket_end_cannot_borrow_the_proof_of_a_probe_with_its_id(pendulum):
+    """The alpha bracket's infeasible end replaced by a probe that shares the id of the proved probe
+    'all' but claims alpha = 2.5 (feasible: test_premise_alpha_2_5_with_the_disk_is_feasible), its
+    value bound: the report finds proofs by id, so the shared id must not carry the proof over."""
+    from lmifb.cli._infeasible import certify_infeasible
+    from reports.infeasible import bracket_rows
+
+    doc = copy.deepcopy(pendulum)
+    bracket = next(b for b in doc["diagnosis"]["brackets"] if b["parameter"] == "alpha")
+    fake = copy.deepcopy(_probe(doc, "all"))
+    fake["region"]["alpha"] = 2.5
+    fake["certificate"] = None
+    bracket.update(infeasible=fake, infeasible_value=2.5)
+    checked = certify_infeasible(doc)
+    row = next(r for r in bracket_rows(checked) if "alpha" in r["bound"])
+    assert "proved" not in row["infeasible"]
+    check = next(c for c in checked["certificate"]["checks"] if c["id"] == "diagnosis.all")
+    assert check["status"] == "fail"

@@ -23,7 +23,7 @@ from proofs_check._check import Status, Verdict
 from proofs_check._data import parse_result
 from proofs_check._interval import Interval, IntervalError, cos, exp, power_int, sin, sqrt
 from proofs_check._lifting import Lifter
-from proofs_check.scope import canonical_sha256, derive_scope
+from proofs_check.scope import canonical_sha256, derive_scope, design_objective
 
 from ._fixtures import make_result
 
@@ -281,7 +281,8 @@ def test_results_bound_to_the_design():
               "plant": {"parameters": {"m": {"min": 1.0, "max": 2.0}}, "positions": 1,
                         "A": [[0, 1], ["-2/m", "-0.5/m"]], "B": [[0], ["1/m"]], "H": [[0], [1]]},
               "output": {"C": [[1, 0]], "D": [[0.1]], "G": [[0]]}, "feedback": "position",
-              "region": {"alpha": 0.2, "radius": None, "theta_deg": None}}
+              "region": {"alpha": 0.2, "radius": None, "theta_deg": None},
+              "objective": "feasible"}       # the fixture's (the design's default would be "hinf")
     doc["design"]["source_sha256"] = canonical_sha256(design)
     doc["plant"]["names"] = {"states": ["x1", "x2"], "inputs": ["u1"], "disturbances": ["w1"],
                              "outputs": ["y1"]}        # lmifb's default names: the design names none
@@ -298,6 +299,28 @@ def test_results_bound_to_the_design():
     other["plant"]["parameters"]["m"]["max"] = 3.0
     cert = verify(doc, exact=False, design=other)
     assert "scope.binding" in cert.failed
+
+
+@pytest.mark.parametrize(("extra", "default"), [({}, "hinf"), ({"output": None}, "min-gain")])
+def test_objective_omitted_by_the_design_is_bound_by_its_default(extra, default):
+    """A design without "objective" is designed with lmifb's default (hinf with H-inf data, plant H
+    and output C; else min-gain): a stored objective other than that default is not this design's."""
+    design = {"schema": "lmifb/design/v1", "name": "x",
+              "plant": {"parameters": {"m": {"min": 1.0, "max": 2.0}}, "positions": 1,
+                        "A": [[0, 1], ["-2/m", "-0.5/m"]], "B": [[0], ["1/m"]], "H": [[0], [1]]},
+              "output": {"C": [[1, 0]], "D": [[0.1]], "G": [[0]]}, "feedback": "position",
+              "region": {"alpha": 0.2, "radius": None, "theta_deg": None}}
+    design = {k: v for k, v in {**design, **extra}.items() if v is not None}
+    assert design_objective(design) == default
+    for stored in ("hinf", "min-gain", "feasible"):
+        doc = _naive_design(one_mass_parametric({"m": {"min": 1.0, "max": 2.0}}, k="2/m", c="0.5/m",
+                                                b="1/m"), alpha=0.2)
+        doc["design"]["objective"] = stored
+        doc["design"]["source_sha256"] = canonical_sha256(design)
+        cert = verify(doc, exact=False, design=design)
+        binding = next(c for c in cert.checks if c.id == "scope.binding")
+        problems = " ".join(binding.evidence["problems"])
+        assert ("objective" in problems) is (stored != default), problems
 
 
 def test_parametric_without_parameters_does_not_crash():

@@ -83,6 +83,24 @@ def mutated(name: str, **changes: Any) -> dict[str, Any]:
     return doc
 
 
+#: the pendulum of Section V-A with exact binary64 data (-g/l = -20, b = 1/(m l^2) in [36, 44], JSON
+#: integers): proofs_check proves an infeasibility for a design only at exactly representable corners
+#: (docs/proofs.md, "Proved infeasibility"); the shipped example's 9.8/0.5 and 1/(m l^2) are not.
+EXACT_PENDULUM_PLANT = {
+    "parameters": {"b": {"min": 36, "max": 44}},
+    "A": [[0, 1], [-20, 0]],
+    "B": [[0], ["b"]],
+    "positions": 1,
+    "names": {"states": ["phi", "dphi"], "inputs": ["tau"]},
+}
+
+
+def exact_pendulum(**changes: Any) -> dict[str, Any]:
+    """The pendulum example with :data:`EXACT_PENDULUM_PLANT` (no simulations: they use m, g, l)."""
+    return mutated("pendulum_position", plant=copy.deepcopy(EXACT_PENDULUM_PLANT), simulations=None,
+                   **changes)
+
+
 def leftovers(folder: Path) -> list[str]:
     """Temporary siblings of an output folder that must not survive a run (``.x.tmp-*``, ``.x.old-*``)."""
     return sorted(p.name for p in folder.iterdir() if ".tmp-" in p.name or ".old-" in p.name)

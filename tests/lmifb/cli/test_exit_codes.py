@@ -10,7 +10,7 @@ import os
 import stat
 
 import pytest
-from _cli_helpers import EXAMPLES, FAST, mutated, run_cli, run_script, write_design
+from _cli_helpers import EXAMPLES, FAST, exact_pendulum, mutated, run_cli, run_script, write_design
 
 PENDULUM = EXAMPLES / "pendulum_position.json"
 
@@ -39,7 +39,7 @@ def test_destabilizing_audit_gain_exits_1(tmp_path, K):
 
 def test_infeasible_region_exits_1(tmp_path):
     region = {"alpha": 39, "radius": 40, "theta_deg": 1}
-    design = write_design(tmp_path, mutated("pendulum_position", region=region))
+    design = write_design(tmp_path, exact_pendulum(region=region))   # exact corners: proved
     res = run_cli([design, "--out", tmp_path / "out", *FAST])
     assert res.code == 1
     assert "infeasible" in res.err and "Theorems 1-2" in res.err

@@ -1,7 +1,8 @@
 """An infeasible design still writes its output folder: results.json (lmifb/infeasible/v1), the report.
 
-Equation numbers refer to the paper cited in README.md: the pendulum of Section V-A has no common
-Lyapunov matrix for alpha = 10 < |s| < r = 10.5 (LMIs (14)-(15)). The folder is read back with
+Equation numbers refer to the paper cited in README.md: the pendulum of Section V-A (with exact binary64
+data, ``_cli_helpers.EXACT_PENDULUM_PLANT``: infeasibility is proved only at exact corners) has no
+common Lyapunov matrix for alpha = 10 < |s| < r = 10.5 (LMIs (14)-(15)). The folder is read back with
 ``lmifb verify`` (same exit code; a tampered certificate is not reported as proved) and ``lmifb
 report``; its MANIFEST.json lists every file with its sha256.
 """
@@ -14,7 +15,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
-from _cli_helpers import ROOT, mutated, run_cli, write_design
+from _cli_helpers import ROOT, exact_pendulum, run_cli, write_design
 
 import lmifb.diagnosis
 import lmifb.synthesis
@@ -27,7 +28,7 @@ SCHEMA = json.loads((ROOT / "lmifb" / "schemas" / "infeasible-v1.json").read_tex
 @pytest.fixture(scope="module")
 def proved(tmp_path_factory: pytest.TempPathFactory) -> tuple:
     tmp = tmp_path_factory.mktemp("infeasible")
-    design = write_design(tmp, mutated("pendulum_position", region=REGION))
+    design = write_design(tmp, exact_pendulum(region=REGION))
     res = run_cli([design, "--out", tmp / "out", "--no-pdf", "--no-simulate"])
     return res, tmp / "out"
 
@@ -104,7 +105,7 @@ def test_a_tampered_certificate_is_not_proved(proved: tuple, tmp_path: Path, cha
 def test_unproved_infeasibility_writes_a_not_certified_folder(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setattr(lmifb.synthesis, "find_certificate", lambda *a, **k: None)
     monkeypatch.setattr(lmifb.diagnosis, "BUDGET_S", 0.0)       # the design probe only: fast
-    design = write_design(tmp_path, mutated("pendulum_position", region=REGION))
+    design = write_design(tmp_path, exact_pendulum(region=REGION))
     res = run_cli([design, "--out", tmp_path / "out", "--no-pdf", "--no-simulate", "--json"])
     assert res.code == 3, res.err
     payload = res.json()
@@ -118,11 +119,11 @@ def test_unproved_infeasibility_writes_a_not_certified_folder(tmp_path: Path, mo
 
 def test_verify_with_the_design_file_binds_the_document_to_it(proved: tuple, tmp_path: Path) -> None:
     results = proved[1] / "results.json"
-    same = write_design(tmp_path, mutated("pendulum_position", region=REGION), "same.json")
+    same = write_design(tmp_path, exact_pendulum(region=REGION), "same.json")
     res = run_cli(["verify", results, "--design", same, "--json"], verify=False)
     assert res.code == 1 and res.json()["failed"] == [], res.err
     assert {"scope.binding", "consistency.scope-vertices"} <= {c["id"] for c in res.json()["checks"]}
-    other = write_design(tmp_path, mutated("pendulum_position", region={"alpha": 10, "radius": 10.4}), "other.json")
+    other = write_design(tmp_path, exact_pendulum(region={"alpha": 10, "radius": 10.4}), "other.json")
     res = run_cli(["verify", results, "--design", other, "--json"], verify=False)
     assert res.code == 3 and "scope.binding" in res.json()["failed"]
 
@@ -135,7 +136,7 @@ def test_swapped_plant_vertices_are_caught_by_the_design_file(proved: tuple, tmp
         vertices[0]["B"] = (2 * np.array(vertices[0]["B"])).tolist()
     path = tmp_path / "results.json"
     path.write_text(json.dumps(doc))
-    design = write_design(tmp_path, mutated("pendulum_position", region=REGION), "design.json")
+    design = write_design(tmp_path, exact_pendulum(region=REGION), "design.json")
     res = run_cli(["verify", path, "--design", design, "--json"], verify=False)
     assert res.code == 3 and "consistency.scope-vertices" in res.json()["failed"]
 
