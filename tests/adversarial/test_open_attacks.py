@@ -75,7 +75,8 @@ def test_report_does_not_print_forged_vertex_corners():
 _PLAIN_DESIGN = {"schema": "lmifb/design/v1", "name": "adv-plain-hinf",
                  "plant": {"parameters": {"p": {"min": 1.0, "max": 2.0}}, "positions": 1,
                            "A": [[0, 1], ["-(p+1)", "-0.5"]], "B": [[0], ["1"]], "H": [[0], ["1"]]},
-                 "output": {"C": [[1, 0]]}, "feedback": "position"}
+                 "output": {"C": [[1, 0]]}, "feedback": "position",
+                 "gain_bound": None}   # the paper's LMIs alone: the huge gain this attack is about
 
 
 @pytest.fixture(scope="module")
