@@ -6,8 +6,9 @@ are solved:
 * ``lmifb-default``: ``synthesize(spec)`` as shipped (Clarabel at its own tolerances, balanced then
   rescaled solves, analytic centre, retry scalings, SCS fallback when Clarabel fails numerically);
 * ``lmifb-clarabel``: the same pinned to Clarabel (no SCS fallback);
-* ``lmifb-scs``, ``lmifb-cvxopt``: lmifb's formulation with that solver;
-* ``naive-clarabel`` (the baseline), ``naive-scs``: :mod:`naive`, a fresh unscaled cvxpy problem.
+* ``lmifb-scs``, ``lmifb-cvxopt``, ``lmifb-sdpa``: lmifb's formulation with that solver;
+* ``naive-clarabel`` (the baseline), ``naive-scs``, ``naive-sdpa``: :mod:`naive`, a fresh unscaled
+  cvxpy problem (``naive-sdpa`` is the side-by-side formulation of the scale issue: plain cvxpy, SDPA).
 
 Every design that comes back is certified by ``proofs_check.verify`` on its plain JSON.
 """
@@ -21,15 +22,17 @@ from typing import Any
 from _capped import run_capped
 
 CAP_S = 60.0
-SETTINGS = ("lmifb-default", "lmifb-clarabel", "lmifb-scs", "lmifb-cvxopt", "naive-clarabel",
-            "naive-scs")
+CERTIFY_S = 60.0   # proofs_check's own budget on top of the design's (about 30 s at n = 41 here)
+SETTINGS = ("lmifb-default", "lmifb-clarabel", "lmifb-scs", "lmifb-cvxopt", "lmifb-sdpa",
+            "naive-clarabel", "naive-scs", "naive-sdpa")
 
 
 def _lmifb(spec: Any, setting: str, cap_s: float) -> tuple[Any, dict[str, Any]]:
     from lmifb.errors import AssumptionError, InfeasibleError, SolverError
     from lmifb.synthesis import synthesize
 
-    solver = {"lmifb-default": None, "lmifb-scs": "SCS", "lmifb-cvxopt": "CVXOPT"}.get(setting, "CLARABEL")
+    solver = {"lmifb-default": None, "lmifb-scs": "SCS", "lmifb-cvxopt": "CVXOPT",
+              "lmifb-sdpa": "SDPA"}.get(setting, "CLARABEL")
     try:
         design = synthesize(spec, solver=solver, timeout_s=cap_s)
     except AssumptionError as exc:
@@ -48,7 +51,7 @@ def _lmifb(spec: Any, setting: str, cap_s: float) -> tuple[Any, dict[str, Any]]:
 def _naive(spec: Any, setting: str, cap_s: float) -> tuple[Any, dict[str, Any]]:
     from naive import naive_solve
 
-    out = naive_solve(spec, "SCS" if setting == "naive-scs" else "CLARABEL", cap_s)
+    out = naive_solve(spec, setting.removeprefix("naive-").upper(), cap_s)
     ok = out["design"] is not None
     return out["design"], {"status": "optimal" if ok else "numerical", "solver_status": out["status"],
                            "solve_s": out["solve_s"], "build_s": out["build_s"]}
@@ -68,11 +71,13 @@ def design_record(doc: dict[str, Any], setting: str, cap_s: float = CAP_S) -> di
     """Load ``doc``, solve it with ``setting`` and certify (in the calling process)."""
     from lmifb.design_file import load_design
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     spec = load_design(doc)
     run = _naive if setting.startswith("naive") else _lmifb
     design, rec = run(spec, setting, cap_s)
     rec["total_s"] = time.perf_counter() - t0
+    # CPU time of the design in this process: on the shared machine the wall time is several times it
+    rec["cpu_s"] = time.process_time() - c0
     rec["gamma"] = None if design is None else design.gamma
     rec["verdict"] = "not-run"
     if design is not None:
@@ -80,13 +85,31 @@ def design_record(doc: dict[str, Any], setting: str, cap_s: float = CAP_S) -> di
     return rec
 
 
+def _preload() -> None:
+    """Import the packages once in the parent, so that no forked child spends its budget importing
+    them (several seconds on a loaded machine: not a cost of synthesis)."""
+    import importlib.util
+
+    import cvxpy  # noqa: F401
+
+    import lmifb.synthesis  # noqa: F401
+    import proofs_check  # noqa: F401
+
+    if importlib.util.find_spec("sdpap") is not None:
+        import sdpap  # noqa: F401
+
+
 def capped_record(doc: dict[str, Any], setting: str, cap_s: float = CAP_S) -> dict[str, Any]:
-    """:func:`design_record` in a forked child killed after ``cap_s`` (+ 30 s for certification)."""
-    rec = run_capped(design_record, (doc, setting, cap_s), cap_s + 30.0)
+    """:func:`design_record` in a forked child killed after ``cap_s`` (+ :data:`CERTIFY_S` for
+    certification); the record keeps its budget as ``cap_s``."""
+    _preload()
+    rec = run_capped(design_record, (doc, setting, cap_s), cap_s + CERTIFY_S)
     if rec.get("total_s", 0.0) > cap_s and rec["status"] == "optimal":
-        rec["status"] = "optimal (over the 60 s budget)"
+        rec["status"] = f"optimal (over the {cap_s:.0f} s budget)"
+    rec["cap_s"] = cap_s
     return rec
 
 
 def certified(rec: dict[str, Any]) -> bool:
-    return rec.get("verdict") == "certified" and rec.get("total_s", 1e9) <= CAP_S
+    """Certified by proofs_check, the design within its budget (``cap_s``, 60 s unless recorded)."""
+    return rec.get("verdict") == "certified" and rec.get("total_s", 1e9) <= rec.get("cap_s", CAP_S)

@@ -8,6 +8,9 @@ vertices: the stiffness part ``A[q:, :q]`` scaled by 0.9 and 1.1 (a +-10 % inter
 :data:`ALPHA` (a small decay rate, below the slowest open-loop mode where the plant is stable).
 
 Run ``python benchmarks/compleib.py OUTDIR`` to write the 33 design files (11 examples x 3 feedbacks).
+:func:`records` is benchmark task 2: every feedback for n < 40 (60 s per design), position feedback
+for n >= 40 (120 s per design, the target of the scale issue), lmifb as shipped and the naive baseline
+side by side; the other feedbacks at n >= 40 are recorded as skipped (the budget of ``make bench``).
 """
 
 from __future__ import annotations
@@ -45,6 +48,29 @@ def design_dict(name: str, feedback: str, example: dict[str, Any] | None = None)
             "description": f"COMPleib {name}: stiffness part of A within +-10 %, B1 -> H, C1/D12 -> output",
             "plant": {"vertices": vertices, "positions": q},
             "feedback": feedback, "region": {"alpha": ALPHA[name]}, "objective": "hinf"}
+
+
+LARGE_N, LARGE_CAP_S, CAP_S = 40, 120.0, 60.0
+SETTINGS = ("lmifb-default", "naive-clarabel")
+
+
+def records(name: str) -> list[dict[str, Any]]:
+    """Benchmark records of one example (certified by proofs_check in :func:`cases.capped_record`)."""
+    from cases import capped_record
+
+    n = examples()[name]["n"]
+    out = []
+    for fb in FEEDBACKS:
+        for setting in SETTINGS:
+            if n >= LARGE_N and fb != "position":
+                rec: dict[str, Any] = {"status": "skipped", "verdict": "not-run",
+                                       "why": f"n >= {LARGE_N}: position feedback only (budget of make bench)"}
+            else:
+                rec = capped_record(design_dict(name, fb), setting, LARGE_CAP_S if n >= LARGE_N else CAP_S)
+            rec.pop("traceback", None)
+            rec.update(example=name, n=n, feedback=fb, setting=setting, alpha=ALPHA[name])
+            out.append(rec)
+    return out
 
 
 def main(argv: list[str]) -> int:

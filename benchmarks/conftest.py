@@ -6,6 +6,7 @@ Equation numbers refer to the paper cited in README.md (none are used here).
 
 from __future__ import annotations
 
+import fcntl
 import json
 import sys
 from pathlib import Path
@@ -17,9 +18,12 @@ RESULTS = HERE / "results"
 
 
 def save(task: str, key: str, payload: Any) -> None:
-    """Merge ``payload`` under ``key`` into ``results/<task>.json``."""
+    """Merge ``payload`` under ``key`` into ``results/<task>.json`` (under a lock: two benchmark
+    processes may write the same file)."""
     RESULTS.mkdir(exist_ok=True)
     path = RESULTS / f"{task}.json"
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data[key] = payload
-    path.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    with open(RESULTS / f".{task}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        data = json.loads(path.read_text()) if path.exists() else {}
+        data[key] = payload
+        path.write_text(json.dumps(data, indent=1, default=float) + "\n")

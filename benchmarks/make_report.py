@@ -73,7 +73,7 @@ def machine() -> list[str]:
     keep = ("Model name", "CPU(s):", "Thread(s) per core", "Core(s) per socket", "L3 cache")
     lines = [line.strip() for line in lscpu.splitlines() if line.strip().startswith(keep)]
     pkgs = []
-    for p in ("numpy", "scipy", "cvxpy", "clarabel", "scs", "cvxopt", "control", "slycot"):
+    for p in ("numpy", "scipy", "cvxpy", "clarabel", "scs", "cvxopt", "sdpa-python", "control", "slycot"):
         try:
             pkgs.append(f"{p} {version(p)}")
         except Exception:  # noqa: BLE001
@@ -83,7 +83,7 @@ def machine() -> list[str]:
 
 
 def certified(r: dict[str, Any]) -> bool:
-    return r.get("verdict") == "certified" and r.get("total_s", 1e9) <= CAP_S
+    return r.get("verdict") == "certified" and r.get("total_s", 1e9) <= r.get("cap_s", CAP_S)
 
 
 def stop_reason(recs: list[dict[str, Any]]) -> str:
@@ -95,8 +95,9 @@ def stop_reason(recs: list[dict[str, Any]]) -> str:
         reason += f" ({last['solver_status']})"
     if last.get("status") == "optimal":
         reason = f"solved, {last.get('verdict')}: {last.get('why') or ''}"
-    if last.get("wall_s", 0) > CAP_S:
-        reason += f" [wall {last['wall_s']:.0f} s > 60 s]"
+    cap = last.get("cap_s", CAP_S)
+    if last.get("wall_s", 0) > cap:
+        reason += f" [wall {last['wall_s']:.0f} s > {cap:.0f} s]"
     return f"q={last['q']}: {reason}"
 
 
@@ -110,10 +111,14 @@ def synthesis_scaling_section(lines: list[str]) -> list[str]:
     lines += ["Chains of q unit masses and unit springs (damping 0.05 K), uncertain masses in [0.8, 1.2] "
               "(2 vertices: mass q; 4: masses q, 1; 8: masses q, 1, q/2), disturbance force on mass 1, "
               "output [d_q; 0.1 u], objective hinf, half-plane alpha = 0.02. Each design runs in a forked "
-              "child killed at 60 s (+30 s for certification); q grows 1, 2, 3, 5, 8, 10, 15, 20, 30 "
-              "and stops at the first size that is not certified within 60 s. Settings are described "
-              "in `benchmarks/cases.py`; `naive-clarabel` is the baseline (fresh unscaled cvxpy problem, "
-              "default Clarabel).", ""]
+              "child killed at its budget (60 s; 180 s for q = 30) + 60 s for certification; q grows 1, 2, "
+              "3, 5, 8, 10, 15, 20, 30 and stops at the first size that is not certified within its "
+              "budget. Settings are described in `benchmarks/cases.py`; `naive-clarabel` is the baseline "
+              "(fresh unscaled cvxpy problem, default Clarabel), `naive-sdpa` the same problem solved by "
+              "SDPA (the side-by-side formulation of the scale issue); `lmifb-default` is "
+              "`synthesize(spec)` as shipped (with sdpa-python installed: SDPA first from n_aug = "
+              "10, `lmifb/_solver_choice.py`).", ""]
+    lines += scale_targets(data)
     by_config: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
     for key, recs in data.items():
         setting, v, act, fb = key.split("|")
@@ -137,22 +142,65 @@ def synthesis_scaling_section(lines: list[str]) -> list[str]:
         for r in data[key]:
             rows.append([r["setting"], r["vertices"], r["actuators"], r["feedback"], r["q"], r["n"],
                          r.get("status"), r.get("solver_status"), r.get("solver"), r.get("gamma"),
-                         r.get("total_s"), r.get("solve_s"), r.get("build_s"), r.get("certify_s"),
-                         r.get("verdict"), r.get("why")])
+                         r.get("total_s"), r.get("cpu_s"), r.get("solve_s"), r.get("build_s"),
+                         r.get("certify_s"), r.get("verdict"), r.get("why") or r.get("note")])
     lines += table(["setting", "N", "act", "feedback", "q", "n", "status", "solver status", "solver",
-                    "gamma", "total s", "solve s", "build s", "certify s", "verdict", "why"], rows)
+                    "gamma", "total s", "CPU s", "solve s", "build s", "certify s", "verdict",
+                    "why / solver note"], rows)
     lines += ["</details>", ""]
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     for s in settings:
         pts = sorted((r["n"], r["total_s"]) for k, recs in data.items() if k.startswith(s + "|")
-                     and "|v2|end|state" in k for r in recs if r.get("total_s"))
+                     and "|v2|end|position" in k for r in recs if r.get("total_s"))
         if pts:
             ax.plot(*zip(*pts, strict=True), marker="o", label=s)
     ax.set(xlabel="n = 2q", ylabel="total time per design [s]", yscale="log",
-           title="2 vertices, actuator at the end, state feedback")
+           title="2 vertices, actuator at the end, position feedback")
     ax.legend(fontsize=7)
     return lines + [save_fig(fig, "bench_synthesis.png"), ""]
+
+
+def scale_targets(data: dict[str, Any]) -> list[str]:
+    """Issue 11's chain targets, one row per configuration and size: lmifb and the baselines side by side."""
+    import synthesis_scaling as ss
+
+    out = ["### Scale targets (one actuator at the end; same run)", "",
+           "Target: certified by proofs_check with the design within 60 s at q = 20 (n_aug = 41) and "
+           "180 s at q = 30, for 2 and 4 vertices, position and velocity feedback; lmifb never worse "
+           "than the naive baseline at any size. Each cell: outcome (the design's wall time, the design's "
+           "CPU time); `largest certified q` per setting in the order of the columns.", ""]
+    rows = []
+    for v, act, fb in ss.TARGET_CONFIGS:
+        sweeps = {s: data.get(f"{s}|v{v}|{act}|{fb}") or [] for s in ss.TARGET_SETTINGS}
+        if not sweeps["lmifb-default"]:
+            continue
+        by_q = {s: {r["q"]: r for r in recs} for s, recs in sweeps.items()}
+        best = {s: max([r["q"] for r in recs if certified(r)], default=0) for s, recs in sweeps.items()}
+        for q in (20, 30):
+            r = by_q["lmifb-default"].get(q)
+            cells = []
+            for s in ss.TARGET_SETTINGS:
+                b = by_q[s].get(q)
+                cells.append("not reached" if b is None else
+                             f"{'certified' if certified(b) else _outcome(b)} "
+                             f"({b.get('total_s') or b.get('wall_s') or 0:.0f} s wall"
+                             + (f", {b['cpu_s']:.0f} s CPU)" if b.get("cpu_s") else ")"))
+            worse = [s for s in ss.TARGET_SETTINGS[1:] if best[s] > best["lmifb-default"]]
+            rows.append([f"v{v} {act} {fb}", q, *cells, "yes" if r is not None and certified(r) else "**no**",
+                         " / ".join(str(best[s] or "none") for s in ss.TARGET_SETTINGS),
+                         "no" if not worse else f"**yes** ({', '.join(worse)})"])
+    out += table(["configuration", "q", *ss.TARGET_SETTINGS, "target met", "largest certified q",
+                  "naive certifies a larger q"], rows)
+    return out
+
+
+def _outcome(r: dict[str, Any]) -> str:
+    if r.get("verdict") == "certified":
+        return f"certified over the {r.get('cap_s', CAP_S):.0f} s budget"
+    if r.get("verdict") not in (None, "not-run"):
+        return str(r["verdict"])
+    return str(r.get("solver_status") or r.get("status"))
 
 
 def throughput(data: dict[str, Any]) -> list[str]:
@@ -167,7 +215,7 @@ def throughput(data: dict[str, Any]) -> list[str]:
         setting, v, act, fb = key.split("|")
         group = "solver comparison (v2 end state+position)" if (v, act) == ("v2", "end") and \
             fb in ("state", "position") else None
-        groups["all 18 configurations"][setting] += recs
+        groups["all configurations"][setting] += recs
         if group:
             groups[group][setting] += recs
     rows = []
@@ -175,7 +223,8 @@ def throughput(data: dict[str, Any]) -> list[str]:
         base = {(r["vertices"], r["actuators"], r["feedback"], r["q"]): r
                 for r in by_setting.get("naive-clarabel", [])}
         for s, recs in sorted(by_setting.items()):
-            if group.startswith("all") and s not in ("naive-clarabel", "lmifb-clarabel"):
+            if group.startswith("all") and s not in ("naive-clarabel", "lmifb-clarabel", "lmifb-default",
+                                                     "naive-sdpa"):
                 continue
             wall = sum(r.get("wall_s", 0.0) for r in recs)
             n_cert = sum(certified(r) for r in recs)
@@ -198,8 +247,9 @@ def compleib_section(lines: list[str]) -> list[str]:
     lines += ["Converter: `benchmarks/compleib.py` (data copied to `benchmarks/data/`). Two vertices: "
               "the stiffness part A[q:, :q] scaled by 0.9 and 1.1; H = B1, C = C1, D = D12, G = D11; "
               "objective hinf with the alpha of the table. `lmifb-default` is `synthesize(spec)` as "
-              "shipped; `naive` is the baseline of task 1 on the same design. 60 s cap per design "
-              "(forked child).", ""]
+              "shipped; `naive` is the baseline of task 1 on the same design. Budget per design (forked "
+              "child): 60 s for n < 40, 120 s for n >= 40 (position feedback only at that size), + 60 s "
+              "for certification.", ""]
     rows, pts = [], defaultdict(list)
     for name, recs in data.items():
         by_fb = defaultdict(dict)
@@ -207,20 +257,28 @@ def compleib_section(lines: list[str]) -> list[str]:
             by_fb[r["feedback"]][r["setting"]] = r
         for fb, d in by_fb.items():
             r, b = d.get("lmifb-default", {}), d.get("naive-clarabel", {})
-            why = r.get("why") or ""
-            if r.get("wall_s", 0) > CAP_S:
-                why = f"over the 60 s budget ({r['wall_s']:.0f} s) " + why
+            why = r.get("why") or r.get("note") or ""
+            cap = r.get("cap_s", CAP_S)
+            if r.get("wall_s", 0) > cap:
+                why = f"over the {cap:.0f} s budget ({r['wall_s']:.0f} s) " + why
             rows.append([name, r.get("n"), r.get("alpha"), fb, r.get("status"), r.get("solver"),
-                         r.get("gamma"), r.get("total_s") or r.get("wall_s"), r.get("verdict"), why[:140],
-                         b.get("verdict"), b.get("wall_s")])
+                         r.get("gamma"), r.get("total_s") or r.get("wall_s"), r.get("cpu_s"),
+                         "certified" if certified(r) else r.get("verdict"), why[:160],
+                         "certified" if certified(b) else b.get("verdict"), b.get("total_s") or b.get("wall_s")])
             if r.get("total_s"):
                 pts[fb].append((r["n"], r["total_s"]))
-    lines += table(["example", "n", "alpha", "feedback", "status", "solver", "gamma", "time s",
-                    "certified?", "why", "naive verdict", "naive s"], rows)
-    n_cert = sum(1 for r in rows if r[8] == "certified" and (r[7] or 1e9) <= CAP_S)
-    n_base = sum(1 for r in rows if r[10] == "certified" and (r[11] or 1e9) <= CAP_S)
-    lines += [f"lmifb certified **{n_cert} of {len(rows)}** designs within 60 s; the naive baseline "
-              f"{n_base}.", ""]
+    lines += table(["example", "n", "alpha", "feedback", "status", "solver", "gamma", "time s", "CPU s",
+                    "certified?", "why / solver note", "naive verdict", "naive s"], rows)
+    run = [r for r in rows if r[4] != "skipped"]
+    n_cert = sum(1 for r in run if r[9] == "certified")
+    n_base = sum(1 for r in run if r[11] == "certified")
+    pos = [r for r in rows if r[3] == "position"]
+    pos_cert = [r[0] for r in pos if r[9] == "certified"]
+    big = [r for r in pos if (r[1] or 0) >= 40]
+    lines += [f"lmifb certified **{n_cert} of {len(run)}** designs run within their budget; the naive "
+              f"baseline {n_base}. Position feedback (target: at least 9 of {len(pos)}, n = 40-60 within "
+              f"120 s): **{len(pos_cert)} of {len(pos)}** ({', '.join(pos_cert) or 'none'}); n >= 40: "
+              f"{sum(1 for r in big if r[9] == 'certified')} of {len(big)}.", ""]
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     for fb, p in pts.items():

@@ -2,7 +2,10 @@
 
 Equation numbers refer to the paper cited in README.md. For each configuration (vertices x actuators
 x feedback) and setting (:mod:`cases`), q grows through :data:`Q_VALUES` and stops at the first size that
-is not certified within the 60 s budget; the record says why (infeasible vs numerical).
+is not certified within its budget (:func:`cap_for`: 60 s, 180 s for q >= 30, the targets of the scale
+issue); the record says why (infeasible vs numerical). :data:`TARGET_CONFIGS` are the configurations
+of those targets (one actuator at the end, 2 and 4 vertices, position and velocity feedback), swept
+with :data:`TARGET_SETTINGS` side by side in the same run.
 """
 
 from __future__ import annotations
@@ -19,6 +22,14 @@ GRID_SETTINGS = ("naive-clarabel", "lmifb-clarabel")
 SOLVER_SETTINGS = ("naive-clarabel", "lmifb-default", "lmifb-clarabel",
                    "lmifb-scs", "lmifb-cvxopt", "naive-scs")
 SOLVER_CONFIGS = ((2, "end", "state"), (2, "end", "position"))
+TARGET_CONFIGS = ((2, "end", "position"), (2, "end", "velocity"), (4, "end", "position"),
+                  (4, "end", "velocity"))
+TARGET_SETTINGS = ("lmifb-default", "naive-clarabel", "naive-sdpa")
+
+
+def cap_for(q: int) -> float:
+    """The budget of one design: 60 s up to q = 20 (n_aug = 41), 180 s for q = 30."""
+    return 180.0 if q >= 30 else 60.0
 
 
 def configurations() -> list[tuple[int, str, str]]:
@@ -33,7 +44,7 @@ def sweep(vertices: int, actuators: str, feedback: str, setting: str,
         if q < MIN_Q[vertices]:
             continue
         doc = chain_design(q, vertices, actuators, feedback, timeout_s=None)
-        rec = capped_record(doc, setting)
+        rec = capped_record(doc, setting, cap_for(q))
         rec.update(q=q, n=2 * q, vertices=vertices, actuators=actuators, feedback=feedback,
                    setting=setting)
         out.append(rec)
