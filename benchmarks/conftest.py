@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import fcntl
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -22,8 +23,11 @@ def save(task: str, key: str, payload: Any) -> None:
     processes may write the same file)."""
     RESULTS.mkdir(exist_ok=True)
     path = RESULTS / f"{task}.json"
-    with open(RESULTS / f".{task}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+    folder = os.open(RESULTS, os.O_RDONLY)       # the folder itself is the lock: no lock file left over
+    try:
+        fcntl.flock(folder, fcntl.LOCK_EX)
         data = json.loads(path.read_text()) if path.exists() else {}
         data[key] = payload
         path.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    finally:
+        os.close(folder)
