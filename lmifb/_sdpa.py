@@ -13,6 +13,8 @@ and asked for (``pip install 'lmifb[sdpa]'``).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import sys
 import time
@@ -64,13 +66,15 @@ def _quiet_stdout() -> Iterator[None]:
     """SDPA's C++ core writes its warnings ("cholesky miss condition ...") to file descriptor 1; keep
     them out of the CLI's output (the phase and gap are reported in the solver note instead)."""
     sys.stdout.flush()
+    python_level = contextlib.redirect_stdout(io.StringIO())   # sdpap's own print() calls (ARPACK ...)
     try:
         saved = os.dup(1)
     except OSError:          # no file descriptor 1 (embedded interpreter): nothing to silence
-        yield
+        with python_level:
+            yield
         return
     try:
-        with open(os.devnull, "w") as null:
+        with open(os.devnull, "w") as null, python_level:
             os.dup2(null.fileno(), 1)
             try:
                 yield

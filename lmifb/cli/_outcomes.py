@@ -95,7 +95,7 @@ def proved_infeasible(exc: InfeasibleError, design: Any = None) -> bool:
         return False
     from lmifb.design_file import load_design
 
-    from ._infeasible import certify_infeasible, infeasible_document
+    from ._infeasible_doc import certify_infeasible, infeasible_document
 
     try:
         spec = load_design(design)

@@ -21,7 +21,7 @@ from lmifb.design_file import load_design, read_json_file, schema
 from lmifb.errors import DesignFileError, InfeasibleError, LmifbError
 from lmifb.pipeline import design as design_or_audit
 
-from . import _infeasible
+from . import _infeasible, _infeasible_doc
 from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, infeasible_message, outcome_of
 from ._outputs import MANIFEST, write_file_atomically, write_output_folder
@@ -215,7 +215,7 @@ def run_verify(args: Any) -> int:
         with progress.stage("designing"):
             spec, design = load_and_design(source, args.solver, args.timeout)
     except _DESIGN_FAILURES as exc:
-        if _infeasible.infeasible_like(exc):
+        if _infeasible_doc.infeasible_like(exc):
             return _write_infeasible(args, exc, source, reports=True, progress=progress)
         return _design_failed(args, exc, source)
     doc = design.to_json()
@@ -290,7 +290,7 @@ def run_design(args: Any) -> int:
     try:
         spec, design = load_and_design(args.design, args.solver, args.timeout)
     except _DESIGN_FAILURES as exc:
-        if _infeasible.infeasible_like(exc):
+        if _infeasible_doc.infeasible_like(exc):
             return _write_infeasible(args, exc, args.design, reports=False)
         return _design_failed(args, exc, args.design)
     out = Path(args.out) if args.out else _default_out(spec.name)
@@ -319,7 +319,7 @@ def run_reverify(args: Any) -> int:
     try:
         doc = _read_results(args.results)
         design = read_json_file(args.design) if getattr(args, "design", None) else None
-        if _infeasible.is_infeasible_document(doc):
+        if _infeasible_doc.is_infeasible_document(doc):
             return _infeasible.reverify(args, doc, design)
         cert = proofs_check.verify(doc, design=design).to_json()
     except DesignFileError as exc:
@@ -341,7 +341,7 @@ def run_report(args: Any) -> int:
         doc = _read_results(args.results)
     except DesignFileError as exc:
         return _input_error(exc, args.results)
-    if _infeasible.is_infeasible_document(doc):
+    if _infeasible_doc.is_infeasible_document(doc):
         return _report_infeasible(args, doc)
     import proofs_check
 

@@ -113,6 +113,9 @@ def test_issue_11_suspension_alpha_12_is_not_certified(tmp_path):
     doc = json.loads((EXAMPLES / "quanser_suspension_position.json").read_text())
     doc["region"] = {"alpha": 12, "radius": None, "theta_deg": None}
     doc["gain_bound"] = None   # the issue's setting: the paper's LMIs alone (the default bound gives 7e3 N)
+    # the square road alone: the chirp on this loop (poles near -4e6, ||K|| ~ 1e12) takes LSODA minutes
+    doc["simulations"] = [s for s in doc["simulations"] if s["disturbance"]["type"] == "square"]
+    assert doc["simulations"]
     path = tmp_path / "alpha12.json"
     path.write_text(json.dumps(doc))
     outcome = run_cli([path, "--out", tmp_path / "out", "--json", "--no-pdf", "--no-html"])

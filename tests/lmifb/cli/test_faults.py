@@ -35,10 +35,16 @@ def _run(tmp_path, *extra):
     return res, out
 
 
-def test_solver_raises_exits_3_and_says_why(tmp_path, monkeypatch):
-    def boom(self, *args, **kwargs):
-        raise cvxpy.error.SolverError("injected: solver crashed")
+def _every_solver_raises(monkeypatch, message):
+    """cvxpy's solvers and SDPA (called through sdpap by lmifb._sdpa, not through cvxpy) all raise."""
+    def boom(*args, **kwargs):
+        raise cvxpy.error.SolverError(message)
     monkeypatch.setattr(cvxpy.Problem, "solve", boom)
+    monkeypatch.setattr(_problem, "solve_sdpa", boom)
+
+
+def test_solver_raises_exits_3_and_says_why(tmp_path, monkeypatch):
+    _every_solver_raises(monkeypatch, "injected: solver crashed")
     res, out = _run(tmp_path)
     assert res.code == 3
     assert "did not return a usable optimum" in res.err and "injected: solver crashed" in res.err
@@ -46,8 +52,7 @@ def test_solver_raises_exits_3_and_says_why(tmp_path, monkeypatch):
 
 
 def test_solver_raises_json_mode(tmp_path, monkeypatch):
-    monkeypatch.setattr(cvxpy.Problem, "solve",
-                        lambda self, *a, **k: (_ for _ in ()).throw(cvxpy.error.SolverError("injected")))
+    _every_solver_raises(monkeypatch, "injected")
     res, _ = _run(tmp_path, "--json")
     payload = res.json()
     assert res.code == 3 and payload["verdict"] == "inconclusive" and "injected" in payload["error"]

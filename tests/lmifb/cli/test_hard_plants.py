@@ -96,7 +96,9 @@ def test_lightly_damped_chain(tmp_path, feedback):
 
 @pytest.mark.slow
 def test_twenty_state_chain(tmp_path):
-    """Measured (position and velocity alike): ~10 s, CLARABEL fails, the SCS fallback ends
-    'optimal_inaccurate', exit 3 inconclusive."""
-    res, payload = _outcome(tmp_path, design("long-chain", long_chain(), "position"), timeout="200")
+    """Measured before SDPA: ~10 s, CLARABEL fails, the SCS fallback ends 'optimal_inaccurate', exit 3.
+    With SDPA installed it is asked first (n_aug = 21) and does not finish within 200 s: the --timeout
+    ends it, exit 3 inconclusive, and the --json output stays one JSON document (sdpap's ARPACK
+    messages are kept out of stdout)."""
+    res, payload = _outcome(tmp_path, design("long-chain", long_chain(), "position"), timeout="45")
     assert res.code in (0, 1, 3), res.err
