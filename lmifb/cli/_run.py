@@ -368,12 +368,10 @@ def run_report(args: Any) -> int:
 
         with Progress.for_args(args).stage("rendering the report"):
             rendered = reports.render_reports(doc, html=not args.no_html, pdf=not args.no_pdf)
-            write_reports(out, rendered)
+            return _write_and_say(out, rendered, doc)
     except OSError as exc:
         _log(f"{out}: cannot write report: {exc.strerror or exc}")
         return exit_code(Outcome.WRITE_FAILED)
-    print(f"{doc.get('name', '?')}: report written to {out}/")
-    return 0
 
 
 def _report_infeasible(args: Any, doc: dict[str, Any]) -> int:
@@ -387,10 +385,14 @@ def _report_infeasible(args: Any, doc: dict[str, Any]) -> int:
         _log(f"{args.results}: {exc}")
         return exit_code(Outcome.BAD_INPUT)
     try:
-        write_reports(out, rendered)
+        return _write_and_say(out, rendered, doc)
     except OSError as exc:
         _log(f"{out}: cannot write report: {exc.strerror or exc}")
         return exit_code(Outcome.WRITE_FAILED)
+
+
+def _write_and_say(out: Path, rendered: dict[str, bytes], doc: dict[str, Any]) -> int:
+    write_reports(out, rendered)
     print(f"{doc.get('name', '?')}: report written to {out}/")
     return 0
 
