@@ -163,7 +163,7 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
     import reports  # lazily, like the renderers below
     if (floor := reports.structural_floor(doc)) is not None:
         lines.append(f"  structural floor gamma >= {floor:.6g} (velocity feedback: open-loop DC gain)")
-    lines += _limit_lines(doc, cert)
+    lines += _conditioning_line(doc) + _limit_lines(doc, cert)
     for fam, (m, cid) in sorted(_worst_by_family(cert).items()):
         lines.append(f"  {fam:<16} worst margin {m:.3g}  ({cid})" if m is not None else f"  {fam:<16} {cid}")
     for cid in cert["failed"]:
@@ -175,6 +175,25 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
             ("report.html", "html" in outputs), ("report.pdf", "pdf" in outputs)) if on]
         lines.append(f"  outputs: {out}/ ({', '.join(names)})")
     return "\n".join(lines)
+
+
+def _conditioning_line(doc: dict[str, Any]) -> list[str]:
+    """The gain's size and the design's conditioning (results.json ``conditioning``), with the gain
+    bound r_b when one shaped the design (a design device, not part of the claim)."""
+    cond = doc.get("conditioning") or {}
+    if cond.get("gain_norm") is None:
+        return []
+    bound = cond.get("gain_bound")
+    how = (f"gain bound |s| < r_b = {bound:.4g} at the vertices (a design device, not a claim)"
+           if bound is not None else "no gain bound")
+    def num(key: str, digits: int) -> str:
+        value = cond.get(key)
+        return "n/a" if not isinstance(value, (int, float)) else f"{value:.{digits}g}"
+
+    parts = [f"gain ||K|| = {num('gain_norm', 3)}", f"largest closed-loop |lambda| = {num('max_abs_pole', 3)}"]
+    if cond.get("cond_X") is not None:
+        parts.append(f"cond(X) = {num('cond_X', 2)}")
+    return ["  " + ", ".join(parts) + f"; {how}"]
 
 
 def _limit_lines(doc: dict[str, Any], cert: dict[str, Any]) -> list[str]:
