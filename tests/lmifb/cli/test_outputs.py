@@ -291,6 +291,9 @@ def test_sigterm_and_sigint_at_random_moments_never_leave_a_mix(tmp_path, certif
     seen = set()
     for k in range(8):
         delay = rng.uniform(0.2, 4.0) if k < 6 else rng.uniform(0.0, 0.2)
+        if k:   # every run replaces the same previous complete set (a finished run would leave its own)
+            shutil.rmtree(out)
+            shutil.copytree(certified_folder, out)
         code = _signal_run(out, signal.SIGTERM if k % 2 else signal.SIGINT, delay)
         assert code in (0, 130, -signal.SIGTERM, -signal.SIGINT, 1), code
         assert _outputs.is_complete(out), f"incomplete after signal at {delay:.2f} s (exit {code})"
@@ -299,7 +302,8 @@ def test_sigterm_and_sigint_at_random_moments_never_leave_a_mix(tmp_path, certif
         assert ((out / "MANIFEST.json").read_bytes() == previous) == (name == "pendulum-position")
         assert leftovers(tmp_path) == [], f"leftovers after signal at {delay:.2f} s"
         seen.add(name)
-    assert "pendulum-position" in seen      # at least one run was interrupted before its swap
+    # the runs signalled within 0.2 s of their start (still importing) are interrupted before any swap
+    assert "pendulum-position" in seen
 
 
 def test_omitted_output_block_is_written_as_zero_expressions(tmp_path):
