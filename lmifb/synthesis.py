@@ -22,6 +22,7 @@ import numpy as np
 from ._controllability import check_preconditions
 from ._farkas import certificate_document, find_certificate
 from ._pdlf_synthesis import synthesize_parameter_dependent
+from ._placement import placed_points
 from ._problem import (
     LmiProblem,
     RawSolution,
@@ -93,6 +94,12 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
         notes = (order_note(order, name, failures[:len(order) - 1], n_aug),
                  getattr(problem, "solver_note", None))
         note = "; ".join(x for x in notes if x) or None
+        if not _certifies(design_vertices, families, spec.region, raw):
+            # one controllable vertex without input limits: the LMIs are feasible (pole placement), so
+            # a failure here is numerical and a placed point is looked for before any infeasibility proof
+            placed = _solve_placed(spec, design_vertices, families, problem, raw)
+            if placed is not None:
+                raw, name = placed, PLACEMENT
     else:
         raw = problem.solve(spec.region, name, timeout)
     _raise_for_status(raw, spec, design_vertices, families, name, getattr(problem, "t", None))
@@ -112,6 +119,36 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
                     scaling=tuple(float(x) for x in problem.t),
                     conditioning=conditioning(design_vertices, K, raw.X, getattr(problem, "gain_radius", None)))
     return common if spec.certificate == "common" else synthesize_parameter_dependent(spec, common, name)
+
+
+#: the solver report's name for a point from :mod:`lmifb._placement` (no SDP solver answered)
+PLACEMENT = "place_poles"
+
+
+def _solve_placed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
+                  problem: LmiProblem, failed: RawSolution) -> RawSolution | None:
+    """The pole-placement point of :mod:`lmifb._placement` when every SDP start failed: one vertex, a
+    common certificate, no input limits. Of the candidates that pass both self-checks, the smallest
+    ``mu`` (H-inf) or the smallest ``||K||`` is kept; ``None`` if none passes."""
+    if len(vertices) != 1 or spec.certificate != "common" or input_limit_set(spec) is not None:
+        return None
+    t0 = time.perf_counter()
+    best: tuple[float, RawSolution] | None = None
+    for X, M, K, mu in placed_points(vertices[0], spec.region, gain_radius(spec), "hinf" in families):
+        raw = RawSolution("optimal", X, M, mu, None, 0.0, 0.0, PLACEMENT, K=K)
+        if not _certifies(vertices, families, spec.region, raw):
+            continue
+        score = float(mu) if mu is not None else float(np.linalg.norm(K, 2))
+        if best is None or score < best[0]:
+            best = (score, raw)
+    if best is None:
+        return None
+    note = (f"every SDP start failed ({failed.solver}: '{failed.status[:80]}'); this point is a pole "
+            "placement (scipy.signal.place_poles, method YT) with the eigenvector Lyapunov matrix "
+            "X = V V^T, self-checked like any solver's answer" +
+            ("; its H-inf bound is not optimized" if "hinf" in families else ""))
+    return replace(best[1], solve_time_s=time.perf_counter() - t0,
+                   objective_value=best[1].mu, note=note)
 
 
 def gain_radius(spec: DesignSpec) -> float | None:

@@ -5,6 +5,7 @@ Equation numbers refer to the paper cited in README.md (none are used here).
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import sys
@@ -69,6 +70,24 @@ def test_the_design_files_solver_is_checked_too(monkeypatch, tmp_path) -> None:
     assert res.code == 2 and res.json()["verdict"] == "bad-input"
     assert "$.solver.name: solver MOSEK is not installed; install it with: pip install mosek" in res.err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_design_file_may_name_sdpa(monkeypatch, tmp_path) -> None:
+    """``solver.name: SDPA`` is accepted by the schema; without sdpa-python it is refused with the install
+    command (exit 2), with it the design is SDPA's alone."""
+    path = write_design(tmp_path, {**example("pendulum_position"), "solver": {"name": "SDPA"}})
+    if not solvers.is_installed("SDPA"):
+        res = run_cli([path, "--out", tmp_path / "out", "--json", *FAST])
+        assert res.code == 2 and "pip install sdpa-python" in res.err
+        return
+    res = run_cli([path, "--out", tmp_path / "out", "--quiet", *FAST])
+    assert res.code == 0, res.err
+    doc = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert doc["solver"]["name"] == "SDPA"
+    monkeypatch.setattr(solvers, "is_installed", lambda solver: solver != "SDPA")
+    res = run_cli([path, "--out", tmp_path / "out2", "--json", *FAST])
+    assert res.code == 2 and res.json()["verdict"] == "bad-input"
+    assert "$.solver.name: solver SDPA is not installed; install it with: pip install sdpa-python" in res.err
 
 
 def test_an_installed_solver_still_runs(tmp_path) -> None:
