@@ -24,11 +24,15 @@ from __future__ import annotations
 
 import math
 import warnings
+from fractions import Fraction
 
 import numpy as np
 
 from .model import PlantVertex
 from .spec import Region
+
+#: largest LMI block the exact self-check of a factored point forms (rational Gaussian elimination)
+EXACT_MAX_SIZE = 48
 
 
 def region_poles(n: int, region: Region, outer: float | None, speed: float) -> list[np.ndarray]:
@@ -49,6 +53,17 @@ def region_poles(n: int, region: Region, outer: float | None, speed: float) -> l
             continue
         out.append(-np.geomspace(p_lo, p_hi, n) if p_lo > 0 else -np.linspace(p_lo, p_hi, n))
     return out
+
+
+def _inside(lam: np.ndarray, region: Region, outer: float | None) -> bool:
+    """Whether the (computed) poles lie in the open region and inside ``outer``."""
+    ok = lam.real < -float(region.alpha or 0.0)
+    for cap in (region.radius, outer):
+        if cap is not None:
+            ok &= np.abs(lam) < cap
+    if region.theta_deg is not None:
+        ok &= np.abs(lam.imag) < -lam.real * math.tan(math.radians(region.theta_deg))
+    return bool(np.all(ok))
 
 
 def real_eigenbasis(A: np.ndarray) -> np.ndarray | None:
@@ -77,32 +92,34 @@ def real_eigenbasis(A: np.ndarray) -> np.ndarray | None:
     return V
 
 
-def hinf_mu(v: PlantVertex, X: np.ndarray, M: np.ndarray) -> tuple[float, float] | None:
-    """``(c, mu)``: the scale ``c`` of ``(X, M)`` and the smallest ``mu`` (with a 1e-3 relative margin)
-    for which LMI (12) holds at ``(c X, c M, mu)``, over a grid of ``c``; ``None`` if none is found."""
-    W = v.A @ X - v.B @ M
-    He = W + W.T
-    N = v.C @ X - v.D @ M                                    # the (3,1) block of (12)
+def hinf_mu(v: PlantVertex, V: np.ndarray, K: np.ndarray) -> tuple[float, float] | None:
+    """``(c, mu)``: the scale ``c`` (a power of 4) of ``X = c V V^T`` and the smallest ``mu`` (with a 1e-3
+    relative margin) for which LMI (12) holds at ``(c V V^T, K c V V^T, mu)``, over a grid of ``c``;
+    ``None`` if none is found. Computed after the congruence by ``V^-1`` (``X_hat = c I``, the closed
+    loop ``A_hat = V^-1 (A - B K) V``, ``H_hat = V^-1 H``, ``C_hat = (C - D K) V``): the Schur complement
+    on the ``-I`` block is ``c He(A_hat) + c^2 C_hat^T C_hat``, and ``mu`` follows from the one on it."""
+    A_hat = np.linalg.solve(V, (v.A - v.B @ K) @ V)
+    He, N, H = A_hat + A_hat.T, (v.C - v.D @ K) @ V, np.linalg.solve(V, v.H)
+    R = v.G.T @ v.G
     best = None
-    for c in np.geomspace(1e-12, 1e6, 91) / max(float(np.linalg.norm(X, 2)), 1e-300):
-        P = c * He + c * c * (N.T @ N)                        # Schur complement on the -I block
-        Q = v.H + c * (N.T @ v.G)
-        R = v.G.T @ v.G
+    for c in 4.0 ** np.arange(-30, 16):
+        P = c * He + c * c * (N.T @ N)
+        Q = H + c * (N.T @ v.G)
         try:
             L = np.linalg.cholesky(-P)
         except np.linalg.LinAlgError:
             continue
         Y = np.linalg.solve(L, Q)
-        mu = float(np.linalg.eigvalsh(R + Y.T @ Y)[-1])
-        mu = mu * (1.0 + 1e-3) + 1e-12
+        mu = float(np.linalg.eigvalsh(R + Y.T @ Y)[-1]) * (1.0 + 1e-3) + 1e-12
         if best is None or mu < best[1]:
             best = (float(c), mu)
     return best
 
 
 def placed_points(v: PlantVertex, region: Region, outer: float | None, hinf: bool
-                  ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float | None]]:
-    """Candidate ``(X, M, K, mu)`` from pole placement at ``v`` (each still to be self-checked)."""
+                  ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float | None]]:
+    """Candidate ``(V, X, M, K, mu)`` from pole placement at ``v`` (each still to be self-checked):
+    the certificate is ``X = V V^T`` exactly (``X`` here is its rounding) and ``M = K X``."""
     from scipy.signal import place_poles
 
     n, m = v.B.shape
@@ -115,20 +132,113 @@ def placed_points(v: PlantVertex, region: Region, outer: float | None, hinf: boo
                 K = place_poles(v.A, v.B, poles, method="YT", maxiter=60).gain_matrix
         except (ValueError, np.linalg.LinAlgError):
             continue
-        if not np.all(np.isfinite(K)):
-            continue
+        if not np.all(np.isfinite(K)) or not _inside(np.linalg.eigvals(v.A - v.B @ K), region, outer):
+            continue                     # place_poles returns its last iterate when it cannot place
         V = real_eigenbasis(v.A - v.B @ K)
         if V is None:
             continue
         X = V @ V.T
         X = 0.5 * (X + X.T)
-        M = K @ X
         mu = None
         if hinf:
-            found = hinf_mu(v, X, M)
+            found = hinf_mu(v, V, K)
             if found is None:
                 continue
             c, mu = found
-            X, M = c * X, c * M
-        out.append((X, M, np.asarray(K, dtype=float), mu))
+            V = V * math.sqrt(c)                  # c is a power of 4: exact
+            X = 0.5 * ((V @ V.T) + (V @ V.T).T)
+        out.append((V, X, K @ X, np.asarray(K, dtype=float), mu))
     return out
+
+
+def factored_margin(v: PlantVertex, families: list[str], region: Region, V: np.ndarray, K: np.ndarray,
+                    mu: float | None) -> float:
+    """The synthesis self-check of a point ``(V V^T, K V V^T, mu)``: the largest relative eigenvalue
+    of each LMI after the congruence by ``V^-1`` (which does not change definiteness), i.e. of the
+    closed-loop LMIs for ``A_hat = V^-1 (A - B K) V`` and ``X_hat = I``. In the original coordinates
+    ``X`` may have a condition number of 1e17, where no float test resolves the margins; this one is a
+    floating-point estimate, not a proof (proofs_check decides, exactly)."""
+    A_hat = np.linalg.solve(V, (v.A - v.B @ K) @ V)
+    S = A_hat + A_hat.T
+    worst = -math.inf
+    blocks = []
+    if "hinf" in families:
+        H_hat, C_hat = np.linalg.solve(V, v.H), (v.C - v.D @ K) @ V
+        p, ny = v.H.shape[1], v.C.shape[0]
+        blocks.append(np.block([[S, H_hat, C_hat.T], [H_hat.T, -float(mu or 0.0) * np.eye(p), v.G.T],
+                                [C_hat, v.G, -np.eye(ny)]]))
+    if "alpha" in families:
+        blocks.append(S + 2.0 * float(region.alpha or 0.0) * np.eye(len(S)))
+    if "radius" in families:
+        r = float(region.radius or 0.0)
+        blocks.append(np.block([[-r * np.eye(len(S)), A_hat], [A_hat.T, -r * np.eye(len(S))]]))
+    if "theta" in families:
+        t = math.radians(float(region.theta_deg or 0.0))
+        Z = A_hat - A_hat.T
+        blocks.append(np.block([[math.sin(t) * S, math.cos(t) * Z], [-math.cos(t) * Z, math.sin(t) * S]]))
+    for L in blocks:
+        d = np.sqrt(np.abs(np.diag(L)))
+        d = 1.0 / np.where(d > 0, d, 1.0)
+        L = 0.5 * (L + L.T) * d[:, None] * d[None, :]          # Jacobi scaling: a congruence
+        worst = max(worst, float(np.linalg.eigvalsh(L)[-1]) / max(float(np.linalg.norm(L, 2)), 1e-300))
+    return worst
+
+
+def _rational(a: np.ndarray) -> np.ndarray:
+    """The exact values of a float array, as an object array of :class:`fractions.Fraction`."""
+    a = np.asarray(a, dtype=float)
+    out = np.empty(a.shape, dtype=object)
+    for idx, x in np.ndenumerate(a):
+        out[idx] = Fraction(float(x))
+    return out
+
+
+def _negative_definite(L: np.ndarray) -> bool:
+    """Whether the rational symmetric ``L`` is negative definite: Gaussian elimination on ``-L`` (exact),
+    every pivot positive."""
+    P = -L.copy()
+    n = P.shape[0]
+    for k in range(n):
+        if P[k, k] <= 0:
+            return False
+        if k + 1 < n:
+            row = P[k, k + 1:] / P[k, k]
+            P[k + 1:, k + 1:] = P[k + 1:, k + 1:] - np.outer(P[k + 1:, k], row)
+    return True
+
+
+def exact_self_check(v: PlantVertex, families: list[str], region: Region, V: np.ndarray, K: np.ndarray,
+                     mu: float | None) -> bool:
+    """The synthesis' own check of a factored point ``(X, M) = (V V^T, K V V^T)`` with the stored
+    (binary64) ``V``, ``K``, ``mu`` and plant, in exact rational arithmetic: ``X > 0`` and each LMI of
+    (12), (14)-(16) negative definite (the sector's ``sin``/``cos`` taken as the floats' exact values,
+    which only proofs_check bounds rigorously). Where ``X`` has a condition number of 1e17 and more no
+    floating-point test resolves the margins; this one does. proofs_check repeats the proof with its
+    own code; this check only decides whether the point is worth returning."""
+    n = V.shape[0]
+    if 2 * n + v.H.shape[1] + v.C.shape[0] > EXACT_MAX_SIZE:
+        return False
+    Vq, Kq = _rational(V), _rational(K)
+    X = Vq @ Vq.T
+    M = Kq @ X
+    A, B = _rational(v.A), _rational(v.B)
+    W = A @ X - B @ M
+    He = W + W.T
+    blocks = [-X]
+    if "hinf" in families:
+        p, ny = v.H.shape[1], v.C.shape[0]
+        Z = _rational(v.C) @ X - _rational(v.D) @ M
+        H, G = _rational(v.H), _rational(v.G)
+        blocks.append(np.block([[He, H, Z.T], [H.T, -Fraction(float(mu or 0.0)) * _rational(np.eye(p)), G.T],
+                                [Z, G, -_rational(np.eye(ny))]]))
+    if "alpha" in families:
+        blocks.append(He + 2 * Fraction(float(region.alpha or 0.0)) * X)
+    if "radius" in families:
+        rX = -Fraction(float(region.radius or 0.0)) * X
+        blocks.append(np.block([[rX, W], [W.T, rX]]))
+    if "theta" in families:
+        t = math.radians(float(region.theta_deg or 0.0))
+        sn, cs = Fraction(math.sin(t)), Fraction(math.cos(t))
+        Z = W - W.T
+        blocks.append(np.block([[sn * He, cs * Z], [-cs * Z, sn * He]]))
+    return all(_negative_definite(L) for L in blocks)

@@ -202,6 +202,7 @@ class RawSolution:
     solver: str
     K: np.ndarray | None = None     # gain computed in the solver's coordinates (full transforms)
     note: str | None = None         # how the point was found, when it is not the plain optimum
+    X_factor: np.ndarray | None = None   # X = V V^T exactly (lmifb/_placement.py), X its rounding
 
 
 def _sym(L: Any) -> Any:

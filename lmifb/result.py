@@ -68,6 +68,9 @@ class Design:
     certificate: dict[str, Any] | None = None
     # ||K||, max |lambda|, eigenvector condition, cond(X), gain bound used (synthesis.conditioning)
     conditioning: dict[str, float | None] | None = None
+    # a factor V with X = V V^T exactly (results.json lmi.X_factor; X is then its rounding): the
+    # pole-placement points of lmifb/_placement.py, whose X is too ill-conditioned to be stored rounded
+    X_factor: np.ndarray | None = None
 
     @property
     def gamma(self) -> float | None:
@@ -110,7 +113,8 @@ class Design:
             "gain": {"K": _m(self.K), "K1": _m(self.K1), "K2": _m(self.K2), "K3": _m(self.K3),
                      "source": "audit" if spec.mode == "audit" else "synthesized"},
             "lmi": self.certificate if self.X is None and self.certificate else None if self.X is None else {
-                "X": _m(self.X), "M": _m(self.M), "mu": self.mu, "gamma": self.gamma,
+                "X": _m(self.X), **({} if self.X_factor is None else {"X_factor": _m(self.X_factor)}),
+                "M": _m(self.M), "mu": self.mu, "gamma": self.gamma,
                 "epsilon": self.epsilon, "families": list(self.families),
                 "scaling": {"state_scale": list(self.scaling or ())}},
             "controller": self.controller.to_json(),
@@ -142,7 +146,8 @@ class Design:
             solver=None if doc.get("solver") is None else SolverReport(**doc["solver"]),
             scaling=None if lmi is None or lmi.get("X") is None else tuple(lmi["scaling"]["state_scale"]),
             certificate=lmi if lmi is not None and lmi.get("X") is None else None,
-            conditioning=doc.get("conditioning"))
+            conditioning=doc.get("conditioning"),
+            X_factor=None if lmi is None or lmi.get("X_factor") is None else _arr(lmi["X_factor"], n_aug, n_aug))
 
 
 def plant_to_json(plant: PolytopicPlant) -> dict[str, Any]:

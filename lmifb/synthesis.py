@@ -22,7 +22,7 @@ import numpy as np
 from ._controllability import check_preconditions
 from ._farkas import certificate_document, find_certificate
 from ._pdlf_synthesis import synthesize_parameter_dependent
-from ._placement import placed_points
+from ._placement import exact_self_check, factored_margin, placed_points
 from ._problem import (
     LmiProblem,
     RawSolution,
@@ -86,7 +86,10 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
         order, failures = solver_order(solver, name, n_aug), []
         for name in order:
             once = _solve_sdpa_once(spec, design_vertices, families, timeout) if name == "SDPA" else None
-            problem, raw = once or _solve_rescaled(spec, design_vertices, families, name, timeout)
+            if once is not None and _certifies(design_vertices, families, spec.region, once[1]):
+                problem, raw = once
+            else:     # the balanced SDPA solve is not repeated: it is the first of the rescaled chain
+                problem, raw = _solve_rescaled(spec, design_vertices, families, name, timeout, start=once)
             if raw.status == "optimal" or (raw.status in _INFEASIBLE and name != "SDPA"):
                 break                 # Clarabel's infeasible: the dual certificate is looked for below
             failures.append(f"{name} returned '{raw.status[:120]}'")
@@ -104,10 +107,15 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
         raw = problem.solve(spec.region, name, timeout)
     _raise_for_status(raw, spec, design_vertices, families, name, getattr(problem, "t", None))
     assert raw.X is not None and raw.M is not None     # _raise_for_status returned: optimal with X, M
-    worst = _self_check(design_vertices, families, spec.region, raw)
-    K = raw.K if raw.K is not None else np.linalg.solve(raw.X, raw.M.T).T   # K = M X^-1
-    # the gain that is implemented must satisfy the LMIs itself (M' = K X), not only (X, M)
-    _self_check(design_vertices, families, spec.region, replace(raw, M=K @ raw.X, K=K), "the gain K")
+    if raw.X_factor is not None:    # a placed point (X = V V^T, M = K X), checked exactly in _solve_placed;
+        assert raw.K is not None     # the reported self-check figure is the float estimate in V's coordinates
+        K, worst = raw.K, factored_margin(design_vertices[0], families, spec.region, raw.X_factor, raw.K,
+                                          raw.mu)
+    else:
+        worst = _self_check(design_vertices, families, spec.region, raw)
+        K = raw.K if raw.K is not None else np.linalg.solve(raw.X, raw.M.T).T   # K = M X^-1
+        # the gain that is implemented must satisfy the LMIs itself (M' = K X), not only (X, M)
+        _self_check(design_vertices, families, spec.region, replace(raw, M=K @ raw.X, K=K), "the gain K")
     K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
     report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
@@ -116,8 +124,9 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
     common = Design(spec=spec, augmented=design_vertices, K=K, K1=K1, K2=K2, K3=K3, X=raw.X, M=raw.M,
                     mu=raw.mu, epsilon=spec.solver.epsilon, families=tuple(families),
                     controller=realize(K, spec.plant, spec.feedback), solver=report,
-                    scaling=tuple(float(x) for x in problem.t),
-                    conditioning=conditioning(design_vertices, K, raw.X, getattr(problem, "gain_radius", None)))
+                    scaling=tuple(1.0 for _ in problem.t) if name == PLACEMENT else tuple(float(x) for x in problem.t),
+                    conditioning=conditioning(design_vertices, K, raw.X, getattr(problem, "gain_radius", None)),
+                    X_factor=raw.X_factor)
     return common if spec.certificate == "common" else synthesize_parameter_dependent(spec, common, name)
 
 
@@ -134,10 +143,14 @@ def _solve_placed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families:
         return None
     t0 = time.perf_counter()
     best: tuple[float, RawSolution] | None = None
-    for X, M, K, mu in placed_points(vertices[0], spec.region, gain_radius(spec), "hinf" in families):
+    for V, X, M, K, mu in placed_points(vertices[0], spec.region, gain_radius(spec), "hinf" in families):
         raw = RawSolution("optimal", X, M, mu, None, 0.0, 0.0, PLACEMENT, K=K)
         if not _certifies(vertices, families, spec.region, raw):
-            continue
+            # X too ill-conditioned for a float test (and to be stored rounded): decided exactly, and
+            # stored with its factor, X = V V^T exactly
+            if not exact_self_check(vertices[0], families, spec.region, V, K, mu):
+                continue
+            raw = replace(raw, X_factor=V)
         score = float(mu) if mu is not None else float(np.linalg.norm(K, 2))
         if best is None or score < best[0]:
             best = (score, raw)
@@ -146,6 +159,8 @@ def _solve_placed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families:
     note = (f"every SDP start failed ({failed.solver}: '{failed.status[:80]}'); this point is a pole "
             "placement (scipy.signal.place_poles, method YT) with the eigenvector Lyapunov matrix "
             "X = V V^T, self-checked like any solver's answer" +
+            ("; X is stored with its factor V (lmi.X_factor): rounded, it would not satisfy the LMIs"
+             if best[1].X_factor is not None else "") +
             ("; its H-inf bound is not optimized" if "hinf" in families else ""))
     return replace(best[1], solve_time_s=time.perf_counter() - t0,
                    objective_value=best[1].mu, note=note)
@@ -198,16 +213,17 @@ def _solve_sdpa_once(spec: DesignSpec, vertices: tuple[PlantVertex, ...], famili
     optimality certificate (the duality gap, at most 1e-3 or the point is not taken, lmifb/_sdpa.py), so
     the rescaled re-solve of :func:`_solve_rescaled`, which moves a point nearer an optimum it cannot
     measure, would only double the cost (it is ~95 % SDP iterations at n_aug >= 20,
-    benchmarks/PROFILES.md). ``None`` sends the design through :func:`_solve_rescaled` as any other."""
+    benchmarks/PROFILES.md). A point that does not pass is the first step of :func:`_solve_rescaled`
+    (not solved twice), whose later SDPA solves are not centred either; ``None`` without scaling."""
     if not spec.solver.scaling:
         return None
     first = _problem(spec, vertices, families)
-    raw = first.solve(spec.region, "SDPA", timeout, backoff=0.0)
-    return (first, raw) if _certifies(vertices, families, spec.region, raw) else None
+    return first, first.solve(spec.region, "SDPA", timeout, backoff=0.0)
 
 
 def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
-                    solver: str, timeout: float | None) -> tuple[LmiProblem, RawSolution]:
+                    solver: str, timeout: float | None,
+                    start: tuple[LmiProblem, RawSolution] | None = None) -> tuple[LmiProblem, RawSolution]:
     """Solve in balanced coordinates, then again (with centring) in coordinates where the first
     ``X_hat`` has a unit diagonal: balancing the data cannot see the directions in which the Lyapunov
     matrix must be large (for the suspension the augmented force state, ``X_uu ~ 1e6``), and a solve in
@@ -215,8 +231,11 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
     point that passes the self-check is kept across all the retries (the centred one only if it passes
     too), so an inaccurate re-solve never loses an optimum that certifies."""
     scaling = spec.solver.scaling
-    first = _problem(spec, vertices, families)
-    raw = first.solve(spec.region, solver, timeout, backoff=0.0 if scaling else _backoff(spec))
+    if start is not None:     # the balanced first solve, already done (SDPA once)
+        first, raw = start
+    else:
+        first = _problem(spec, vertices, families)
+        raw = first.solve(spec.region, solver, timeout, backoff=0.0 if scaling else _backoff(spec))
     if scaling and not _certifies(vertices, families, spec.region, raw):
         # also on 'infeasible': an infeasibility certificate found in badly scaled coordinates can be
         # numerical; a truly infeasible problem stays infeasible in every scaling.
@@ -227,7 +246,9 @@ def _solve_rescaled(spec: DesignSpec, vertices: tuple[PlantVertex, ...], familie
         return first, replace(raw, note=f"the gain bound |lambda| < {gain_radius(spec):.4g} was dropped "
                                         "(no start certified with it)")
     if not scaling or not _certifies(vertices, families, spec.region, raw) or first.T is not None \
-            or first.X.value is None:
+            or first.X.value is None or solver == "SDPA":
+        # SDPA: its answer carries its duality gap (at most 1e-3, lmifb/_sdpa.py); the centred
+        # re-solve would double the cost for margins the point already has (see _solve_sdpa_once)
         return first, raw
     d = np.sqrt(np.clip(np.diag(first.X.value), 1e-12, None)) * first.t
     t = d / np.exp(np.mean(np.log(d)))

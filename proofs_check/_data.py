@@ -78,6 +78,9 @@ class ResultData:
     # Entrywise bounds |P - vertex| of the plant matrices at each vertex (``None``: exact vertices).
     # Set by :func:`proofs_check.scope.derive_scope`; never read from the document.
     radii: tuple[Vertex, ...] | None = None
+    # ``lmi.X_factor``: a factor V of the Lyapunov matrix, X = V V^T exactly (formed by the checker in
+    # both layers; the stored X is then only its rounding, checked by ``consistency.X-factor``)
+    X_factor: np.ndarray | None = None
 
     @property
     def n_aug(self) -> int:
@@ -128,12 +131,16 @@ def parse_result(doc: dict[str, Any]) -> ResultData:
     n_aug = n if feedback == "state" else n + m
     K = _matrix(gain.get("K"), m, n_aug, "$.gain.K")
     lmi = doc.get("lmi")
-    X = M = None
+    X = M = X_factor = None
     mu = gamma = None
     if lmi is not None:
         if lmi.get("certificate") != "parameter-dependent":   # else X, M are null (proofs_check.pdlf)
             X = _matrix(lmi.get("X"), n_aug, n_aug, "$.lmi.X")
             M = _matrix(lmi.get("M"), m, n_aug, "$.lmi.M")
+            if lmi.get("X_factor") is not None:
+                X_factor = _matrix(lmi.get("X_factor"), n_aug, n_aug, "$.lmi.X_factor")
+        elif lmi.get("X_factor") is not None:
+            raise ResultFormatError("$.lmi.X_factor: only a common certificate has a Lyapunov factor")
         mu = _opt_float(lmi.get("mu"), "$.lmi.mu")
         gamma = _opt_float(lmi.get("gamma"), "$.lmi.gamma")
     reg = design.get("region") or {}
@@ -146,4 +153,4 @@ def parse_result(doc: dict[str, Any]) -> ResultData:
         region=region, n=n, q=q, m=m, p=p, ny=ny, vertices=tuple(vertices),
         S=_matrix(plant.get("S"), q, q, "$.plant.S"), E=_matrix(plant.get("E"), q, p, "$.plant.E"),
         parametric=plant.get("parametric"), K=K, X=X, M=M, mu=mu, gamma=gamma,
-        controller=doc.get("controller") or {}, raw=doc)
+        controller=doc.get("controller") or {}, raw=doc, X_factor=X_factor)

@@ -54,7 +54,7 @@ from .lmi import (
     augmented_radii,
     lmi_block,
     region_families,
-    symmetric_part,
+    tracked_X,
 )
 
 MAX_SIZE = 64
@@ -212,7 +212,7 @@ def _all_blocks(data: ResultData, X: Dyadic, M: Dyadic, M_float: np.ndarray | No
             if r is None:
                 out.append((name, i, blocks, None))
                 continue
-            d, tau = enclosure_shift(name, param, v, r, data.X, M_float)
+            d, tau = enclosure_shift(name, param, v, r, tracked_X(data), M_float)
             scaled = [congruence(b, d) for b in blocks]
             out.append((name, i, [b + _eye(b.N.shape[0], tau) for b in scaled],
                         [b - _eye(b.N.shape[0], tau) for b in scaled]))
@@ -248,7 +248,7 @@ def decide(entry: Entry) -> tuple[Status, dict]:
     return status2, ev2
 
 
-def enclosure_shift(name: str, param: float, v: Vertex, r: Vertex, X: np.ndarray, M: np.ndarray
+def enclosure_shift(name: str, param: float, v: Vertex, r: Vertex, X: Tracked, M: np.ndarray
                     ) -> tuple[np.ndarray, float]:
     """The Jacobi scaling ``d`` (powers of two) and an upper bound ``tau`` of ``||D (L(P) - L(v)) D||_2``
     over every plant ``|P - v| <= r`` (entrywise).
@@ -257,7 +257,7 @@ def enclosure_shift(name: str, param: float, v: Vertex, r: Vertex, X: np.ndarray
     radii: ``|L(P) - L_float| <= E`` and ``|L(v) - L_float| <= E``, so ``2 ||D E D||_F`` bounds it. Proving
     ``D L(v) D + tau I < 0`` exactly then proves ``L(P) < 0`` for every such plant (a congruence).
     The sector block is divided by ``sin(theta)`` here (see :func:`blocks_exact`), so is ``tau``."""
-    L = lmi_block(name, param, v, symmetric_part(X), Tracked.exact(M), r)
+    L = lmi_block(name, param, v, X, Tracked.exact(M), r)
     d = _power_of_two_scaling(L.value)
     tau = 2.0 * float(np.linalg.norm(L.error * d[:, None] * d[None, :], "fro")) * (1 + 1e-9) + 1e-300
     if name == "theta":
@@ -265,15 +265,28 @@ def enclosure_shift(name: str, param: float, v: Vertex, r: Vertex, X: np.ndarray
     return d, tau
 
 
+def exact_X(data: ResultData) -> Dyadic:
+    """The Lyapunov matrix every exact check uses: ``V V^T`` for a stored factor ``lmi.X_factor``
+    (exactly, whatever the stored ``X``), else ``(X + X^T) / 2`` of the stored ``X``."""
+    if data.X_factor is not None:
+        V = Dyadic.from_float(data.X_factor)
+        return V @ V.T
+    assert data.X is not None
+    Xf = Dyadic.from_float(data.X)
+    return Dyadic(Xf.N + Xf.N.T, Xf.shift + 1)  # (X + X^T) / 2, exact
+
+
 def check_lmis_exact(data: ResultData) -> list[Check]:
     """Family ``lmi-exact``: the LMIs in exact arithmetic for ``(X, M)`` and for ``(X, K X)``."""
     if data.X is None or data.M is None:
         return []
-    Xf = Dyadic.from_float(data.X)
-    X = Dyadic(Xf.N + Xf.N.T, Xf.shift + 1)  # (X + X^T) / 2, exact
+    X = exact_X(data)
     status, ev = prove_negative_definite([-X])
     checks = [_check("lmi-exact.X", "X > 0 (exact)", status, ev)]
-    for entry in _all_blocks(data, X, Dyadic.from_float(data.M), data.M):
+    # with a factor, M is K V V^T exactly (the stored M, a rounding of it, is not used by any proof)
+    M, M_float = ((Dyadic.from_float(data.K) @ X, data.K @ data.X) if data.X_factor is not None
+                  else (Dyadic.from_float(data.M), data.M))
+    for entry in _all_blocks(data, X, M, M_float):
         name, i = entry[0], entry[1]
         status, ev = decide(entry)
         checks.append(_check(f"lmi-exact.{name}.v{i}", f"{name} LMI at vertex {i} (exact)", status, ev))

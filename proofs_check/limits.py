@@ -38,7 +38,7 @@ import numpy as np
 
 from ._check import Check, Status
 from ._data import ResultData, ResultFormatError
-from .exact import Dyadic
+from .exact import Dyadic, exact_X
 from .lmi import hinf_level
 
 FAMILY = "limits"
@@ -220,8 +220,7 @@ def proof_checks(data: ResultData, limits: dict[str, Any]) -> list[Check]:
         return [Check.from_margin(cid, FAMILY, title, -math.inf, 0.0, {"reason": reason, "statement": words})
                 for cid, title in ids]
     assert data.X is not None and mu is not None
-    Xd = Dyadic.from_float(data.X)
-    Xs = Dyadic(Xd.N + Xd.N.T, Xd.shift + 1)                      # (X + X^T) / 2, exact
+    Xs = exact_X(data)               # (X + X^T) / 2 exactly, or V V^T for a stored factor
     D = _jacobi(np.asarray(data.X, dtype=float))
     Dd = Dyadic.from_float(np.diag(D))
     Xhat = Dd @ Xs @ Dd

@@ -254,11 +254,28 @@ def augmented_radii(data: ResultData) -> list[Vertex | None]:
     return [augment_radius(data.feedback, r) for r in data.radii]
 
 
+def tracked_X(data: ResultData) -> Tracked:
+    """The Lyapunov matrix of the float layer: ``(X + X^T) / 2`` of the stored ``X``, or, for a stored
+    factor ``lmi.X_factor``, the computed ``V V^T`` with its forming error (the same matrix as the exact
+    layer's, :func:`proofs_check.exact.exact_X`)."""
+    if data.X_factor is not None:
+        V = Tracked.exact(data.X_factor)
+        P = matmul(V, V.T)
+        value = 0.5 * (P.value + P.value.T)
+        return Tracked(value, 0.5 * (P.error + P.error.T) + U * np.abs(value))
+    assert data.X is not None
+    return symmetric_part(data.X)
+
+
 def check_lmis(data: ResultData) -> list[Check]:
     """Family ``lmi``: the stored ``X, M, mu`` satisfy every LMI at every vertex (synthesis mode)."""
     if data.X is None or data.M is None:
         return []
-    return lmi_checks(data, symmetric_part(data.X), Tracked.exact(data.M))
+    X = tracked_X(data)
+    # with a factor ``V`` the certificate is ``(V V^T, K V V^T)``: the stored M is only its rounding,
+    # too far from it for an ill-conditioned X, and no proof uses it
+    M = matmul(Tracked.exact(data.K), X) if data.X_factor is not None else Tracked.exact(data.M)
+    return lmi_checks(data, X, M)
 
 
 def _relative_gap(check_id: str, title: str, gap: float, scale_: float, threshold: float,
@@ -298,6 +315,12 @@ def check_consistency(data: ResultData) -> list[Check]:
         asym = float(np.max(np.abs(data.X - data.X.T)))
         checks.append(_relative_gap("consistency.X-symmetric", "stored X is symmetric", asym,
                                     float(np.max(np.abs(data.X))), 1e-12, {}))
+    if data.X is not None and data.X_factor is not None:
+        VVt = data.X_factor @ data.X_factor.T
+        gap = float(np.max(np.abs(data.X - VVt), initial=0.0))
+        checks.append(_relative_gap("consistency.X-factor", "stored X is the rounding of V V^T (its stored "
+                                    "factor, which the LMI checks use)", gap,
+                                    float(np.max(np.abs(VVt), initial=0.0)), 1e-12, {}))
     if data.mu is not None and data.gamma is not None:
         checks.append(_relative_gap("consistency.gamma", "stored gamma equals sqrt(mu) (Theorem 1)",
                                     abs(data.gamma ** 2 - data.mu), abs(data.mu), 1e-9,

@@ -21,7 +21,13 @@ import lmifb
 import lmifb._problem as problem_module
 import proofs_check
 from lmifb import DesignSpec, Feedback, Objective, Region, plant_from_vertices
-from lmifb._placement import placed_points, real_eigenbasis, region_poles
+from lmifb._placement import (
+    exact_self_check,
+    factored_margin,
+    placed_points,
+    real_eigenbasis,
+    region_poles,
+)
 from lmifb.errors import SolverError
 from lmifb.lmis import alpha_blocks, radius_blocks, theta_blocks
 from lmifb.model import PlantVertex
@@ -119,13 +125,12 @@ def test_placed_points_put_every_pole_in_the_region(pair, alpha) -> None:
     v = PlantVertex(A=A, B=B, H=np.zeros((n, 1)), C=np.zeros((1, n)), D=np.zeros((1, m)), G=np.zeros((1, 1)))
     region = Region(alpha=alpha)
     points = placed_points(v, region, None, hinf=False)
-    assert points, "place_poles found no gain for a controllable pair"
-    for X, M, K, mu in points:
-        assert mu is None and np.linalg.eigvalsh(X)[0] > 0
-        assert np.allclose(M, K @ X)
-        lam = np.linalg.eigvals(A - B @ K)
-        # numpy's poles of the placed loop: left of -alpha (a placed pole may move by its sensitivity)
-        assert np.all(lam.real < -alpha + 1e-6 * np.maximum(1.0, np.abs(lam)))
+    if n <= 3:
+        assert points, "place_poles found no gain for a small controllable pair"
+    for V, X, M, K, mu in points:
+        assert mu is None and np.allclose(X, V @ V.T) and np.allclose(M, K @ X)
+        # numpy's poles of the placed loop: left of -alpha (place_poles' failures are filtered out)
+        assert np.all(np.linalg.eigvals(A - B @ K).real < -alpha)
 
 
 def _two_mass(k: float = 1.0) -> lmifb.PolytopicPlant:
@@ -173,3 +178,23 @@ def test_no_placed_point_for_a_polytope_or_with_input_limits(monkeypatch) -> Non
                       objective=Objective.FEASIBLE)
     with pytest.raises(SolverError):
         lmifb.synthesize(spec, solver="CLARABEL")
+
+
+@settings(max_examples=30, deadline=None)
+@given(pair=controllable_pairs(n_max=5, m_max=2), seed=st.integers(0, 2**32 - 1),
+       alpha=st.sampled_from([0.0, 0.5, 2.0]))
+def test_exact_self_check_agrees_with_numpy_where_numpy_is_clear(pair, seed, alpha) -> None:
+    """On well-conditioned random points (V, K) the rational check and numpy's eigenvalues of LMI (14)
+    agree wherever the relative largest eigenvalue is at least 1e-8 away from 0."""
+    A, B = pair
+    n, m = B.shape
+    rng = np.random.default_rng(seed)
+    V, K = rng.normal(size=(n, n)) + 2 * np.eye(n), rng.normal(size=(m, n)) * 3
+    v = PlantVertex(A=A, B=B, H=np.zeros((n, 0)), C=np.zeros((0, n)), D=np.zeros((0, m)), G=np.zeros((0, 0)))
+    X = V @ V.T
+    L = np.block(alpha_blocks(A, B, X, K @ X, alpha))
+    top = np.linalg.eigvalsh(0.5 * (L + L.T))[-1] / np.linalg.norm(L, 2)
+    region = Region(alpha=alpha)
+    if abs(top) > 1e-8 and np.linalg.cond(V) < 1e4:
+        assert exact_self_check(v, ["alpha"], region, V, K, None) == (top < 0)
+        assert (factored_margin(v, ["alpha"], region, V, K, None) < 0) == (top < 0)
