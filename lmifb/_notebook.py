@@ -39,7 +39,7 @@ def design_html(design: Any) -> str:
         ("region S(α, r, θ)", f"α = {_number(region.alpha)}, r = {_number(region.radius)}, "
                               f"θ = {_number(region.theta_deg)}°"),
         ("plant", escape(f"n = {plant.n}, q = {plant.q}, m = {plant.m}, p = {plant.p}, ny = {plant.ny}; "
-                         f"{len(plant.vertices)} vertices")),
+                         f"{len(plant.vertices)} {'vertex' if len(plant.vertices) == 1 else 'vertices'}")),
         ("states", escape(", ".join(plant.state_names))),
         ("γ (Theorem 1)", _number(design.gamma)),
         ("K", matrix_html(design.K)),

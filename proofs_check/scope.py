@@ -296,7 +296,7 @@ def _expression_scope(data: ResultData, params, exprs, requested: str) -> Scope:
         "lifted coordinates " + ", ".join(f"{c.text} in [{_fmt(c.lo)}, {_fmt(c.hi)}]" for c in lifted[:6])
         + (" ..." if len(lifted) > 6 else ""))
     statement = (f"every plant with {_box_words(params)} (the physical parameter box; "
-                 f"{how}; {len(mids)} polytope vertices)")
+                 f"{how}; {len(mids)} polytope {'vertex' if len(mids) == 1 else 'vertices'})")
     evidence = {"coordinates": [c.to_json() for c in coords], "n_vertices": len(mids)}
     enclosure = _check("scope.enclosure", "every plant of the physical box lies in the convex hull of "
                        "the enclosed corner plants (exact multi-affinity analysis, interval lifting)",
@@ -326,7 +326,7 @@ def _vertex_scope(data: ResultData, design: Mapping[str, Any] | None) -> Scope:
             mid[key], rad[key] = m, e
         mids.append(Vertex(**mid))
         rads.append(Vertex(**rad))
-    statement = f"every plant in the convex hull of the {len(mids)} vertices of the design"
+    statement = f"every plant in the convex hull of the {len(mids)} {'vertex' if len(mids) == 1 else 'vertices'} of the design"
     return Scope("vertices", statement, tuple(mids), tuple(rads))
 
 

@@ -88,6 +88,10 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
     return families
 
 
+def _vertices(count: int) -> str:
+    return "its one vertex" if count == 1 else f"all {count} vertices"
+
+
 def _scope_words(data: ResultData, scope: Scope, checks: list[Check]) -> str:
     """Words on what was proved over which set (the first sentence is the scope itself)."""
     statuses = {c.status.value for c in checks}
@@ -98,8 +102,10 @@ def _scope_words(data: ResultData, scope: Scope, checks: list[Check]) -> str:
     parts = [lead + scope.statement + "."]
     if data.X is not None:
         parts.append(
-            f"How: the LMIs of Theorems 1-2 were re-evaluated at all {len(data.vertices)} vertices with "
-            "the stored X and M (floating point with rigorous rounding bounds that also cover the "
+            f"How: the LMIs of Theorems 1-2 were re-evaluated at {_vertices(len(data.vertices))} with "
+            + ("X = V V^T from the stored factor V and M = K X, both formed exactly " if data.X_factor is not None
+               else "the stored X and M ")
+            + "(floating point with rigorous rounding bounds that also cover the "
             "enclosure radii of the vertex plants"
             + (", and in exact rational arithmetic" if any(c.family == "lmi-exact" for c in checks) else "")
             + "); they are affine in the plant matrices and share one X, so they hold on the convex hull "
@@ -107,7 +113,7 @@ def _scope_words(data: ResultData, scope: Scope, checks: list[Check]) -> str:
     elif (data.raw.get("lmi") or {}).get("certificate") == "parameter-dependent":
         parts.append("How: parameter-dependent Lyapunov certificates X(beta) = sum beta_i X_i with common "
                      "multipliers (docs/proofs.md, 'Parameter-dependent certificates') were formed and proved "
-                     f"at all {len(data.vertices)} vertices by proofs_check.pdlf, covering the vertex radii; "
+                     f"at {_vertices(len(data.vertices))} by proofs_check.pdlf, covering the vertex radii; "
                      "the extended LMIs are affine in the plant and in X(beta), so they hold on the polytope.")
     else:
         lyap = [c for c in checks if c.family == "lyapunov" and c.id.endswith(".region")]

@@ -201,12 +201,12 @@ def scope(result: dict[str, Any]) -> dict[str, Any]:
         n_vertices = (enclosure.get("evidence") or {}).get("n_vertices", n_vertices)
     if audit:
         rule = (f"Audit mode: the gain K was given and no Lyapunov matrix X was supplied. The checker "
-                f"examined K directly at the {n_vertices} vertices of the scope's polytope. Without one "
+                f"examined K directly at the {n_vertices} {'vertex' if n_vertices == 1 else 'vertices'} of the scope's polytope. Without one "
                 f"common X, a property at the vertices does not by itself extend to the polytope "
                 f"between them: that extension rests on the lyapunov checks (a common Lyapunov matrix "
                 f"found by the checker) when they pass, and otherwise only on sampled evidence.")
     else:
-        rule = (f"The LMIs were checked at the {n_vertices} vertices of the polytope that the checker "
+        rule = (f"The LMIs were checked at the {n_vertices} {'vertex' if n_vertices == 1 else 'vertices'} of the polytope that the checker "
                 f"derived for the scope (every plant of the scope lies in its convex hull). They are "
                 f"affine in the plant matrices and share one common matrix X, so they hold on the "
                 f"whole hull, not only at the vertices.")

@@ -29,7 +29,7 @@ def report_figures(result: dict[str, Any]) -> tuple[list[tuple[str, Any]], list[
     """
     n_vertices = len(result["plant"].get("vertices", []))
     found: list[tuple[str, Any]] = [(
-        f"Closed-loop eigenvalues at the {n_vertices} vertices (markers) and at about 500 sampled "
+        f"Closed-loop eigenvalues at the {n_vertices} {'vertex' if n_vertices == 1 else 'vertices'} (markers) and at about 500 sampled "
         f"points of the polytope (grey), over the region S(α, r, θ) of Eq. (13) (shaded). The "
         f"sample is an illustration; the certificate's checks are the evidence.",
         figures.pole_map(result))]

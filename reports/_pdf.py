@@ -186,7 +186,8 @@ def _plant_section(pdf: Any, plant: dict[str, Any]) -> None:
     d = plant["dims"]
     _paragraph(pdf, f"n = {d['n']} states (q = {d['q']} positions d, then {d['q']} velocity-like "
                     f"states v), m = {d['m']} inputs, p = {d['p']} disturbances, ny = {d['ny']} "
-                    f"outputs; {plant['n_vertices']} polytope vertices (Eqs. (1)–(4)).")
+                    f"outputs; {plant['n_vertices']} polytope {'vertex' if plant['n_vertices'] == 1 else 'vertices'} "
+                    "(Eqs. (1)–(4)).")
     _pdf_tables.key_value_table(pdf, [(k, v) for k, v in plant["names"].items()], 26)
     if plant["parameters"]:
         _paragraph(pdf, "Physical parameters", 9.5, _INK, "B")
