@@ -131,11 +131,50 @@ def run_one(pl: dict[str, Any], feedback: str, objective: str, region: dict[str,
     else:
         rec["gamma"] = design.gamma
         rec["conditioning"] = design.conditioning
+        rec["solver"] = None if design.solver is None else design.solver.name
         cert = proofs_check.verify(json.loads(json.dumps(design.to_json())))
         rec["outcome"] = cert.verdict.value
         rec["why"] = "; ".join(f"{c.id} ({c.status.value})" for c in cert.checks if not c.passed)[:200]
     rec["time_s"] = time.perf_counter() - t0
+    if rec["outcome"] != "certified":
+        rec["placement_reaches"] = placement_reaches(pl, feedback, region)
     return rec
+
+
+def placement_reaches(pl: dict[str, Any], feedback: str, region: dict[str, Any]) -> bool:
+    """Whether an independent pole placement (``scipy.signal.place_poles``, method YT, three spreads of
+    real poles beyond ``alpha`` and inside the disk) gives a binary64 gain whose numpy closed-loop poles
+    lie in the region: the measured cause when no design is found (no LMI code involved)."""
+    import warnings
+
+    from scipy.signal import place_poles
+
+    from lmifb.augment import augment
+
+    spec = _spec(pl, feedback, "feasible", region)
+    v = augment(spec.plant, spec.feedback)[0]
+    n, alpha, radius = v.A.shape[0], float(region.get("alpha") or 0.0), region.get("radius")
+    theta = region.get("theta_deg")
+    for lo, hi in ((1.2, 2.0), (1.5, 3.0), (1.1, 1.6)):
+        base = max(alpha, 1.0)
+        top = hi * base if radius is None else min(hi * base, 0.9 * radius)
+        if not top > lo * base:
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                K = place_poles(v.A, v.B, -np.linspace(lo * base, top, n), method="YT", maxiter=100).gain_matrix
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        lam = np.linalg.eigvals(v.A - v.B @ K)
+        ok = lam.real < -alpha
+        if radius is not None:
+            ok &= np.abs(lam) < radius
+        if theta is not None:
+            ok &= np.abs(lam.imag) < -lam.real * np.tan(np.radians(theta))
+        if np.all(ok):
+            return True
+    return False
 
 
 def _alpha_over_rho(pl: dict[str, Any], region: dict[str, Any]) -> float | None:
@@ -257,6 +296,33 @@ def section(data: dict[str, Any] | None, targets: list[list[Any]]) -> list[str]:
               "| PBH margin | certified |", "|---|---|"]
     lines += [f"| {name} | {_pct(sum(r['outcome'] == 'certified' for r in robust if lo <= r['pbh'] < hi), sum(lo <= r['pbh'] < hi for r in robust))} |"
               for name, lo, hi in bins] + [""]
+    failed = [r for r in robust if r["outcome"] != "certified"]
+    reach = {id(r): r["placement_reaches"] if "placement_reaches" in r else
+             placement_reaches(random_plant(r["seed"]), r["feedback"], r["region"]) for r in failed}
+    lines += ["**Why the others are not certified** (measured). For each design that is not certified, "
+              "`placement_reaches`: does an independent pole placement (scipy `place_poles`, no LMI code) give a "
+              "binary64 gain whose numpy poles lie in the region? If not, even an algorithm made for the job "
+              "finds no double-precision gain that does it (evidence that the problem is beyond binary64, not "
+              "a proof); if it does, the remaining cause is the SDP's numerics or the checker's. Returned "
+              "designs: the first check family that is not passed.", "",
+              "| outcome | designs | pole placement reaches the region | does not |", "|---|---|---|---|"]
+    for oc in sorted({r["outcome"] for r in failed}):
+        rs = [r for r in failed if r["outcome"] == oc]
+        lines.append(f"| {oc} | {len(rs)} | {sum(reach[id(r)] for r in rs)} | {sum(not reach[id(r)] for r in rs)} |")
+    blockers: dict[str, int] = {}
+    for r in failed:
+        if r["outcome"] in ("inconclusive", "not-certified") and r.get("why"):
+            fam = r["why"].split(";")[0].split(" ")[0].split(".")[0]
+            blockers[fam] = blockers.get(fam, 0) + 1
+    solvers: dict[str, int] = {}
+    for r in robust:
+        if r["outcome"] == "certified" and r.get("solver"):
+            solvers[r["solver"]] = solvers.get(r["solver"], 0) + 1
+    lines += ["", "First check family not passed (returned designs): "
+              + (", ".join(f"`{k}` {v}" for k, v in sorted(blockers.items(), key=lambda kv: -kv[1])) or "–")
+              + ". Certified designs by the solver that answered: "
+              + (", ".join(f"{k} {v}" for k, v in sorted(solvers.items())) or "– (not recorded)")
+              + " (`place_poles`: the pole-placement point of lmifb/_placement.py).", ""]
     lines += [f"**Riccati**: {s['riccati_designed']} of {s['riccati_plants']} plants designed and certified "
               f"without a bound; gamma / gamma* median {s['ratio_median']:.5f}, max {s['ratio_max']:.5f}; with "
               f"the default bound median {s['ratio_auto_median']:.5f}, max {s['ratio_auto_max']:.5f} (the price "

@@ -66,6 +66,45 @@ def _inside(lam: np.ndarray, region: Region, outer: float | None) -> bool:
     return bool(np.all(ok))
 
 
+def projected_poles(A: np.ndarray, region: Region, outer: float | None) -> np.ndarray | None:
+    """The open-loop poles moved into the region, each no further than it has to go: the real part to
+    at most ``-(alpha + d)``, the imaginary part shrunk into the sector and the disk (``0.95`` of their
+    bounds); the moved poles get real parts ``-(alpha + d (1 + k/2))``, ``k = 0, 1, ...``, and repeated
+    targets are spread by ``d / 10``. Few
+    poles move and none far, so the gain and the eigenvector conditioning stay as small as a pole
+    placement allows; ``None`` when the disk leaves no room beyond ``alpha``."""
+    lam = np.linalg.eigvals(A)
+    alpha = float(region.alpha or 0.0)
+    speed = max(1.0, float(np.max(np.abs(lam))))
+    d = 0.1 * max(alpha, 0.05 * speed)
+    caps = [c for c in (region.radius, outer) if c is not None]
+    cap = 0.95 * min(caps) if caps else math.inf
+    if not cap > alpha + 2 * d:
+        return None
+    tan_t = math.tan(math.radians(region.theta_deg)) if region.theta_deg is not None else math.inf
+    out: list[complex] = []
+    moved = 0
+    for x in sorted(lam[lam.imag >= -1e-12 * speed], key=lambda z: (-z.real, z.imag)):
+        re = float(x.real)
+        if re >= -(alpha + d):      # moved poles get distinct real parts (clustered ones: a near-defective loop)
+            re = -(alpha + d * (1.0 + 0.5 * moved))
+            moved += 1
+        im = abs(float(x.imag)) if abs(x.imag) > 1e-12 * speed else 0.0
+        im = min(im, 0.95 * tan_t * -re)
+        if abs(complex(re, im)) >= cap:
+            im = math.sqrt(max(cap * cap - re * re, 0.0)) * 0.95 if -re < cap else 0.0
+            re = max(re, -cap * 0.95)
+        while any(abs(complex(re, im) - z) < 1e-9 * speed for z in out):
+            re -= d / 10
+        out.append(complex(re, im))
+        if im:
+            out.append(complex(re, -im))
+    poles = np.array(out)
+    if len(poles) != A.shape[0] or not np.all(poles.real < -alpha) or not np.all(np.abs(poles) < min([math.inf, *caps])):
+        return None
+    return poles
+
+
 def real_eigenbasis(A: np.ndarray) -> np.ndarray | None:
     """``V`` real with ``A V = V L``, ``L`` real block diagonal (1x1 and ``[[a, b], [-b, a]]``), unit
     columns (a complex pair: two orthogonal columns of one common norm, 1 on average); ``None`` if ``A`` is not (numerically) diagonalizable with a finite basis."""
@@ -125,7 +164,8 @@ def placed_points(v: PlantVertex, region: Region, outer: float | None, hinf: boo
     n, m = v.B.shape
     speed = max(1.0, float(np.max(np.abs(np.linalg.eigvals(v.A)))))
     out = []
-    for poles in region_poles(n, region, outer, speed):
+    projected = projected_poles(v.A, region, outer)
+    for poles in ([projected] if projected is not None else []) + region_poles(n, region, outer, speed):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")

@@ -25,6 +25,7 @@ from lmifb._placement import (
     exact_self_check,
     factored_margin,
     placed_points,
+    projected_poles,
     real_eigenbasis,
     region_poles,
 )
@@ -56,6 +57,30 @@ def test_candidate_poles_are_real_distinct_and_strictly_inside(n, region, outer,
         assert _in_region(poles.astype(complex), region)
         if outer is not None:
             assert np.all(np.abs(poles) < outer)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 9), region=REGIONS,
+       outer=st.sampled_from([None, 50.0, 5000.0]))
+def test_projected_poles_are_conjugate_distinct_inside_and_keep_what_is_inside(seed, n, region, outer) -> None:
+    A = np.random.default_rng(seed).normal(size=(n, n)) * 3
+    poles = projected_poles(A, region, outer)
+    if poles is None:
+        return
+    assert poles.shape == (n,) and _in_region(poles, region)
+    if outer is not None:
+        assert np.all(np.abs(poles) < outer)
+    assert np.allclose(np.sort_complex(poles), np.sort_complex(np.conj(poles)))      # conjugate pairs
+    assert min(abs(a - b) for i, a in enumerate(poles) for b in poles[i + 1:]) > 0 if n > 1 else True
+    lam = np.linalg.eigvals(A)
+    caps = [c for c in (region.radius, outer) if c is not None]
+    # an open-loop pole well inside the region (and away from the disk) is kept where it is
+    d = 0.1 * max(region.alpha or 0.0, 0.05 * max(1.0, float(np.max(np.abs(lam)))))
+    tan_t = math.tan(math.radians(region.theta_deg)) if region.theta_deg else math.inf
+    for x in lam:
+        deep = x.real < -((region.alpha or 0.0) + d) and abs(x.imag) < 0.95 * tan_t * -x.real
+        if deep and (not caps or abs(x) < 0.9 * min(caps)):
+            assert np.min(np.abs(poles - x)) < 1e-9 * max(1.0, abs(x))
 
 
 @settings(max_examples=60, deadline=None)
