@@ -10,7 +10,8 @@ Equation numbers refer to the paper in ``../shared/paper/``. Steps, each with it
 * **state** (:class:`LmiProblem`): common ``X``, ``M`` over the vertices; each LMI ``<= -eps I`` with an
   explicit margin ``eps`` larger than the solver tolerance; ``X >= eps I`` (``X >= I`` for ``min-gain``
   and ``feasible``, whose LMIs are homogeneous in ``(X, M)``). ``gain_radius`` adds LMI (15) at that
-  radius (the gain bound of docs/design-format.md; it shapes the design and is not a claim).
+  radius for the mean vertex (the gain bound of docs/design-format.md; it shapes the design and is not
+  a claim).
 * **solve** (:meth:`LmiProblem.solve`): phase 1 reaches the optimum; phase 2 moves to the analytic centre
   of {objective <= (1 + backoff) optimum}, or, when that log-det problem is inaccurate, to the point of
   largest common LMI margin there (kept only if it is at least as good a certificate). The
@@ -305,14 +306,22 @@ class LmiProblem:
                 blocks.append((radius_blocks(A, B, X, M, self.radius / s), 2))
             if "theta" in self.families:
                 blocks.append((theta_blocks(A, B, X, M, self.sin_t, self.cos_t), 2))
-            if self.gain_radius is not None:   # the gain bound: LMI (15) at r_b, not part of the claim
-                blocks.append((radius_blocks(A, B, X, M, self.gain_radius / s), 2))
             for b, copies in blocks:
                 L = cp.bmat(b)
                 E = np.eye(L.shape[0])
                 for j in range(copies):                 # W on the state blocks, I elsewhere
                     E[j * n:(j + 1) * n, j * n:(j + 1) * n] = W
                 out.append((_sym(L), eps * E))
+        if self.gain_radius is not None:
+            # the gain bound (a design device, not part of the claim): LMI (15) at r_b for the polytope's
+            # centre, the mean of the vertices (a plant of the polytope), once: it bounds the X-weighted
+            # size of A_c - B_c K, hence K, at a quarter of the cost of one disk per vertex (v4 chains)
+            A = cast(np.ndarray, sum(v.A for v in scaled) / len(scaled)) / s
+            B = cast(np.ndarray, sum(v.B for v in scaled) / len(scaled)) / s
+            L = cp.bmat(radius_blocks(A, B, X, M, self.gain_radius / s))
+            E = np.eye(L.shape[0])
+            E[:n, :n], E[n:, n:] = W, W
+            out.append((_sym(L), eps * E))
         return out
 
     def _objective(self, cons: list[Any], cp: Any) -> Any:
