@@ -36,8 +36,10 @@ from .augment import augment
 
 EPS = float(np.finfo(float).eps)
 
-#: Largest state dimension for which an undecided floating-point margin is settled exactly.
-EXACT_MAX_STATES = 16
+#: Largest state dimension for which an undecided floating-point margin is settled exactly. Measured
+#: (the exact Kalman rank, fraction-free, on COMPleib's augmented pairs): n = 22 (CSE1) 0.04 s,
+#: n = 42 (DLR2) 5.4 s, n = 49 (LAH) 15 s, n = 62 (CSE2) 35 s per vertex.
+EXACT_MAX_STATES = 32
 
 
 def pbh_margin(A, B) -> tuple[float, complex]:

@@ -251,3 +251,24 @@ def test_too_large_for_the_exact_test_is_inconclusive(monkeypatch):
     check = _by_id(check_controllability(parse_result(_doc([{"A": A, "B": B}], "state",
                                                            np.zeros((1, 4))))))["ctrb.plant.v1"]
     assert check.status is Status.INCONCLUSIVE
+
+
+def test_a_22_state_pair_undecided_in_floating_point_is_settled_exactly():
+    """COMPleib's CSE1 in position feedback has 22 augmented states and a float PBH margin of 2e-3
+    against a tolerance of 0.38: undecided in floating point, settled by the exact Kalman rank (the
+    limit was 16 states; measured 0.04 s at n = 22). Here: 11 decoupled modes whose stiffnesses differ
+    by 2^-40, all driven by one input: controllable (distinct eigenvalues, each mode excited), with a
+    float margin of ~1e-14 that no floating-point test can separate from 0; and the same with two
+    equal stiffnesses, exactly uncontrollable."""
+    q = 11
+    for repeat, expected in ((False, Status.PASS), (True, Status.FAIL)):
+        c = [-1.0 - k * 2.0 ** -40 for k in range(q)]
+        if repeat:
+            c[1] = c[0]
+        C = np.diag(c)
+        A = np.block([[np.zeros((q, q)), np.eye(q)], [C, C]])
+        B = np.vstack([np.zeros((q, 1)), np.ones((q, 1))])
+        check = _by_id(check_controllability(parse_result(_doc([{"A": A, "B": B}], "state",
+                                                               np.zeros((1, 2 * q))))))["ctrb.plant.v1"]
+        assert check.status is expected
+        assert check.evidence["decided_by"].startswith("exact")
