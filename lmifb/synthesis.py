@@ -144,13 +144,12 @@ def _solve_placed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families:
     t0 = time.perf_counter()
     best: tuple[float, RawSolution] | None = None
     for V, X, M, K, mu in placed_points(vertices[0], spec.region, gain_radius(spec), "hinf" in families):
-        raw = RawSolution("optimal", X, M, mu, None, 0.0, 0.0, PLACEMENT, K=K)
-        if not _certifies(vertices, families, spec.region, raw):
-            # X too ill-conditioned for a float test (and to be stored rounded): decided exactly, and
-            # stored with its factor, X = V V^T exactly
-            if not exact_self_check(vertices[0], families, spec.region, V, K, mu):
-                continue
-            raw = replace(raw, X_factor=V)
+        # decided exactly and stored with its factor (X = V V^T exactly): X is typically too
+        # ill-conditioned for a float test, and its rounding need not satisfy the LMIs (a float
+        # self-check passed such a rounded point that proofs_check then refuted exactly)
+        if not exact_self_check(vertices[0], families, spec.region, V, K, mu):
+            continue
+        raw = RawSolution("optimal", X, M, mu, None, 0.0, 0.0, PLACEMENT, K=K, X_factor=V)
         score = float(mu) if mu is not None else float(np.linalg.norm(K, 2))
         if best is None or score < best[0]:
             best = (score, raw)
@@ -159,8 +158,7 @@ def _solve_placed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families:
     note = (f"every SDP start failed ({failed.solver}: '{failed.status[:80]}'); this point is a pole "
             "placement (scipy.signal.place_poles, method YT) with the eigenvector Lyapunov matrix "
             "X = V V^T, self-checked like any solver's answer" +
-            ("; X is stored with its factor V (lmi.X_factor): rounded, it would not satisfy the LMIs"
-             if best[1].X_factor is not None else "") +
+            "; decided in exact arithmetic and stored with its factor V (lmi.X_factor)" +
             ("; its H-inf bound is not optimized" if "hinf" in families else ""))
     return replace(best[1], solve_time_s=time.perf_counter() - t0,
                    objective_value=best[1].mu, note=note)
