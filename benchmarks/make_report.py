@@ -331,8 +331,8 @@ def hinf_vs_ab13dd_section(lines: list[str], targets: list[list[Any]]) -> list[s
     if run:
         lines += [f"Run of {run['start_utc']} (load average {run['load_average_start']:.1f} at the start, "
                   f"{run['load_average_end']:.1f} at the end, from other work on the 2 cores; "
-                  f"OPENBLAS_NUM_THREADS={run['blas_threads']}), `pytest benchmarks/test_bench_kernels.py "
-                  "-k hinf` only: this section is from that run, the others from their own results files."
+                  f"OPENBLAS_NUM_THREADS={run['blas_threads']}; the load includes the other benchmark "
+                  "process of the same run, see the notes at the top)."
                   + (f" 'before' is proofs_check as of git revision {run['baseline_rev']}, timed in the "
                      "same interleaved loop." if run.get("baseline_rev") else ""), ""]
     lines += ["`benchmarks/hinf_suite.py`: random stable systems (spectrum shifted to max Re = "
