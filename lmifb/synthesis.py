@@ -117,7 +117,8 @@ def synthesize(spec: DesignSpec, *, solver: str | None = None, timeout_s: float 
         # the gain that is implemented must satisfy the LMIs itself (M' = K X), not only (X, M)
         _self_check(design_vertices, families, spec.region, replace(raw, M=K @ raw.X, K=K), "the gain K")
     K1, K2, K3 = split_gain(K, spec.feedback, spec.plant.q, spec.plant.m)
-    report = SolverReport(name=name, version=_solver_version(name), status=raw.status,
+    report = SolverReport(name=name, version=_solver_version(name),
+                          status="placed (no SDP)" if name == PLACEMENT else raw.status,
                           solve_time_s=raw.solve_time_s, setup_time_s=problem.build_time_s + raw.setup_time_s,
                           total_time_s=time.perf_counter() - t0, objective_value=raw.objective_value,
                           self_check_max_eig=worst, note="; ".join(x for x in (note, raw.note) if x) or None)
@@ -480,6 +481,6 @@ def _solver_version(name: str) -> str:
         from importlib.metadata import version
 
         return version({"CLARABEL": "clarabel", "SCS": "scs", "CVXOPT": "cvxopt",
-                        "MOSEK": "mosek", "SDPA": "sdpa-python"}.get(name, name.lower()))
+                        "MOSEK": "mosek", "SDPA": "sdpa-python", PLACEMENT: "scipy"}.get(name, name.lower()))
     except Exception:  # noqa: BLE001
         return "unknown"

@@ -182,7 +182,9 @@ def test_when_every_sdp_fails_a_placed_point_is_certified(monkeypatch, objective
                       region=Region(alpha=2.0, radius=60.0, theta_deg=60.0), objective=objective)
     design = lmifb.synthesize(spec, solver="CLARABEL")
     assert design.solver is not None and design.solver.name == "place_poles"
-    assert "pole placement" in (design.solver.note or "")
+    assert "pole placement" in (design.solver.note or "") and design.solver.status == "placed (no SDP)"
+    import scipy
+    assert design.solver.version == scipy.__version__
     for v in design.augmented:
         lam = np.linalg.eigvals(v.A - v.B @ design.K)
         assert _in_region(lam, spec.region)
