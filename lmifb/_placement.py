@@ -18,6 +18,10 @@ any solver's answer: nothing about it is trusted. It is used only after every SD
 numerically (a decay rate tens of times the plant's speeds moving weakly controllable modes, where the
 Lyapunov matrix needs a condition number of 1e10 and more and interior-point solvers report
 'infeasible_inaccurate' on feasible problems, benchmarks/NOTES.md), for one vertex, without input limits.
+The candidate poles are first the open-loop poles, kept where they are inside and moved just inside
+otherwise (:func:`projected_poles`), then spreads of real poles (:func:`region_poles`); each point is
+decided in exact rational arithmetic (:func:`exact_self_check`) and stored with its factor ``V``
+(results.json ``lmi.X_factor``, docs/proofs.md "The pole-placement point and factored certificates").
 """
 
 from __future__ import annotations

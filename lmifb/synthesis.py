@@ -138,8 +138,9 @@ PLACEMENT = "place_poles"
 def _solve_placed(spec: DesignSpec, vertices: tuple[PlantVertex, ...], families: list[str],
                   problem: LmiProblem, failed: RawSolution) -> RawSolution | None:
     """The pole-placement point of :mod:`lmifb._placement` when every SDP start failed: one vertex, a
-    common certificate, no input limits. Of the candidates that pass both self-checks, the smallest
-    ``mu`` (H-inf) or the smallest ``||K||`` is kept; ``None`` if none passes."""
+    common certificate, no input limits. Of the candidates that pass the exact self-check
+    (:func:`lmifb._placement.exact_self_check`), the smallest ``mu`` (H-inf) or the smallest ``||K||``
+    is kept, stored with its factor; ``None`` if none passes."""
     if len(vertices) != 1 or spec.certificate != "common" or input_limit_set(spec) is not None:
         return None
     t0 = time.perf_counter()
