@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import ast
 import math
-from collections.abc import Callable, Mapping
+import operator
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -53,9 +54,16 @@ def _power(a: Any, b: Any) -> Any:
     return a ** b
 
 
-def _compile(node: ast.AST, names: frozenset[str]) -> Callable[[Mapping[str, Any]], Any]:
+def _by_name(ident: str) -> Callable[[Any], Any]:
+    return lambda env: env[ident]
+
+
+def _compile(node: ast.AST, names: frozenset[str] | Mapping[str, int],
+             lookup: Callable[[str], Callable[[Any], Any]] = _by_name) -> Callable[[Any], Any]:
+    """Nested closures for ``node``; a name is read from the environment by ``lookup(name)`` (by
+    key from a mapping, or by position from a sequence: :func:`compile_vector`)."""
     if isinstance(node, ast.Expression):
-        return _compile(node.body, names)
+        return _compile(node.body, names, lookup)
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
             raise ExpressionError(f"only numbers are allowed, not {node.value!r}")
@@ -73,14 +81,14 @@ def _compile(node: ast.AST, names: frozenset[str]) -> Callable[[Mapping[str, Any
             return lambda env: const
         if ident not in names:
             raise ExpressionError(f"unknown name '{ident}'")
-        return lambda env: env[ident]
+        return lookup(ident)
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        inner = _compile(node.operand, names)
+        inner = _compile(node.operand, names, lookup)
         if isinstance(node.op, ast.USub):
             return lambda env: -inner(env)
         return inner
     if isinstance(node, ast.BinOp) and (type(node.op) in _BINARY or isinstance(node.op, ast.Pow)):
-        left, right = _compile(node.left, names), _compile(node.right, names)
+        left, right = _compile(node.left, names, lookup), _compile(node.right, names, lookup)
         if isinstance(node.op, ast.Pow):
             return lambda env: _power(left(env), right(env))
         op = _BINARY[type(node.op)]
@@ -91,7 +99,7 @@ def _compile(node: ast.AST, names: frozenset[str]) -> Callable[[Mapping[str, Any
             raise ExpressionError(f"calling {shown!r} is not allowed (allowed: sqrt, sin, cos, exp)")
         if len(node.args) != 1 or node.keywords:
             raise ExpressionError(f"{node.func.id}() takes exactly one argument")
-        fn, arg = _FUNCTIONS[node.func.id], _compile(node.args[0], names)
+        fn, arg = _FUNCTIONS[node.func.id], _compile(node.args[0], names, lookup)
         return lambda env: fn(arg(env))
     if isinstance(node, ast.Attribute):
         raise ExpressionError("attribute access is not allowed")
@@ -144,6 +152,33 @@ def names_in(node: ast.AST) -> frozenset[str]:
     """The names a (sub)tree uses, without the constant ``pi`` and the function names."""
     return frozenset(n.id for n in ast.walk(node)
                      if isinstance(n, ast.Name) and n.id not in _CONSTANTS and n.id not in _FUNCTIONS)
+
+
+def compile_vector(expressions: Sequence[Expression], order: Sequence[str]
+                   ) -> Callable[[Sequence[Any]], list[float]]:
+    """One function for several expressions whose names are read by position, ``order[i]`` from
+    ``values[i]`` (a later duplicate in ``order`` wins, as in a ``dict`` built from it).
+
+    The closures are those of :meth:`Expression.evaluate` with a list in place of a mapping, so every
+    value is the same double; the floating-point checks run once per call instead of once per
+    expression. When any value fails them, or anything raises, the expressions are evaluated again one
+    by one with :meth:`Expression.evaluate`, which raises exactly its own error.
+    """
+    index = {name: i for i, name in enumerate(order)}
+    fns = [_compile(e.tree, index, lambda ident: operator.itemgetter(index[ident])) for e in expressions]
+
+    def evaluate(values: Sequence[Any]) -> list[float]:
+        try:
+            with np.errstate(all="raise"):
+                out = [float(fn(values)) for fn in fns]
+            if all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in out):
+                return out
+        except Exception:       # noqa: BLE001 -- re-raised below by the one-by-one evaluation
+            pass
+        env = dict(zip(order, values, strict=True))
+        return [float(e.evaluate(env)) for e in expressions]
+
+    return evaluate
 
 
 def evaluate_node(node: ast.AST, env: Mapping[str, float]) -> float:

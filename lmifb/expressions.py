@@ -7,6 +7,6 @@ numbers stay floats. Used by the design core and, through this module only, by :
 
 from __future__ import annotations
 
-from ._expr import Expression, ExpressionError, parse_entry
+from ._expr import Expression, ExpressionError, compile_vector, parse_entry
 
-__all__ = ["Expression", "ExpressionError", "parse_entry"]
+__all__ = ["Expression", "ExpressionError", "compile_vector", "parse_entry"]

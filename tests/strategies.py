@@ -252,6 +252,33 @@ def expression_trees(names, max_depth=3):
     return _grow(list(names), max_depth)
 
 
+def _hazardous(names, depth):
+    """Expression strings whose evaluation may fail: plain division (by zero), ``sqrt`` of negatives,
+    ``exp`` overflow, huge and fractional exponents, constants near the float limits."""
+    leaf = st.one_of(st.sampled_from(names), st.sampled_from(["0", "1", "-2", "0.5", "1e200", "1e-200", "pi"]))
+    if depth == 0:
+        return leaf
+    sub = _hazardous(names, depth - 1)
+    return st.one_of(
+        leaf,
+        st.builds("({0} + {1})".format, sub, sub),
+        st.builds("({0} - {1})".format, sub, sub),
+        st.builds("({0} * {1})".format, sub, sub),
+        st.builds("({0} / {1})".format, sub, sub),
+        st.builds("(-{0})".format, sub),
+        st.builds("(+{0})".format, sub),
+        st.builds("({0})**{1}".format, sub, st.one_of(st.sampled_from(["0.5", "2", "3", "-1", "65"]),
+                                                      st.sampled_from(names))),
+        st.builds("{0}({1})".format, st.sampled_from(["sqrt", "sin", "cos", "exp"]), sub),
+    )
+
+
+def hazardous_expression_trees(names, max_depth=3):
+    """Random expression strings of the design-file grammar over ``names`` that may fail to evaluate
+    (the caps of ``expression_trees``; the denominators, roots and exponents are not guarded)."""
+    return _hazardous(list(names), max_depth)
+
+
 def _unit_triangular_inverse(L):
     """Inverse of a unit lower-triangular integer matrix (Python ints; exact)."""
     n = len(L)

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from lmifb.errors import DesignFileError
-from lmifb.expressions import Expression, ExpressionError, parse_entry
+from lmifb.expressions import Expression, ExpressionError, compile_vector, parse_entry
 from lmifb.scenarios import CORNER_WORDS, model_names
 from lmifb.spec import Feedback
 
@@ -124,11 +124,12 @@ def _nonlinear_rhs(sources: list[str], dims: tuple[int, int, int], params: Mappi
     n, m, p = dims
     exprs = [Expression(s, model_names(n, m, p, list(params))) for s in sources]
     names = [f"x{i + 1}" for i in range(n)] + [f"u{i + 1}" for i in range(m)] + [f"w{i + 1}" for i in range(p)]
+    # called once per step of the integrator: the expressions are compiled once, names read by position
+    evaluate = compile_vector(exprs, [*params, *names])
+    fixed = list(params.values())
 
     def rhs(x: np.ndarray, u: np.ndarray, w: np.ndarray) -> np.ndarray:
-        env = dict(params)      # called once per step of the integrator: names built once, above
-        env.update(zip(names, np.concatenate([x, u, w]).tolist(), strict=True))
-        return np.array([float(e.evaluate(env)) for e in exprs])
+        return np.array(evaluate(fixed + np.concatenate([x, u, w]).tolist()))
 
     return rhs
 

@@ -12,8 +12,16 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from strategies import expression_trees, hazardous_expression_trees
 
-from lmifb._expr import MAX_DEPTH, MAX_LENGTH, Expression, ExpressionError, parse_entry
+from lmifb._expr import (
+    MAX_DEPTH,
+    MAX_LENGTH,
+    Expression,
+    ExpressionError,
+    compile_vector,
+    parse_entry,
+)
 
 NAMES = frozenset({"Ms", "Mus", "ks", "bs", "bus", "m", "l", "g"})
 ENV = {"Ms": 1.455, "Mus": 1.0, "ks": 900.0, "bs": 7.5, "bus": 5.0, "m": 0.1, "l": 0.5, "g": 9.8}
@@ -144,3 +152,60 @@ def test_parse_entry_numbers_and_strings() -> None:
 def test_parse_entry_refusals(value: object, message: str) -> None:
     with pytest.raises(ExpressionError, match=message):
         parse_entry(value, NAMES)
+
+
+# compile_vector: the one-call evaluation of a nonlinear plant model's right-hand side
+
+_SIGNALS = ("x1", "x2", "u1", "m")
+_VALUES = st.one_of(st.floats(-1e3, 1e3, allow_nan=False), st.sampled_from([0.0, -0.0, 1e200, -1e-200, 700.0]))
+
+
+def _one_by_one(exprs: list[Expression], env: dict[str, float]) -> list[float] | tuple[type, str]:
+    """The reference: :meth:`Expression.evaluate` on each expression, or the error it raises."""
+    try:
+        return [float(e.evaluate(env)) for e in exprs]
+    except Exception as exc:  # noqa: BLE001 -- the error itself is the expected outcome
+        return type(exc), str(exc)
+
+
+def _vector(exprs: list[Expression], order: list[str], values: list[float]) -> list[float] | tuple[type, str]:
+    try:
+        return compile_vector(exprs, order)(values)
+    except Exception as exc:  # noqa: BLE001
+        return type(exc), str(exc)
+
+
+@given(st.lists(expression_trees(_SIGNALS), min_size=1, max_size=3), st.lists(_VALUES, min_size=4, max_size=4))
+def test_compile_vector_agrees_with_evaluate(sources: list[str], values: list[float]) -> None:
+    exprs = [Expression(s, frozenset(_SIGNALS)) for s in sources]
+    env = dict(zip(_SIGNALS, values, strict=True))
+    assert _vector(exprs, list(_SIGNALS), values) == _one_by_one(exprs, env)
+
+
+@given(st.lists(hazardous_expression_trees(_SIGNALS), min_size=1, max_size=3),
+       st.lists(_VALUES, min_size=4, max_size=4))
+def test_compile_vector_raises_what_evaluate_raises(sources: list[str], values: list[float]) -> None:
+    exprs = [Expression(s, frozenset(_SIGNALS)) for s in sources]
+    env = dict(zip(_SIGNALS, values, strict=True))
+    assert _vector(exprs, list(_SIGNALS), values) == _one_by_one(exprs, env)
+
+
+def test_compile_vector_names_the_failing_entry() -> None:
+    exprs = [Expression("x1 + 1", {"x1", "x2"}), Expression("1/x2", {"x1", "x2"}),
+             Expression("sqrt(x1)", {"x1", "x2"})]
+    evaluate = compile_vector(exprs, ["x1", "x2"])
+    assert evaluate([4.0, 2.0]) == [5.0, 0.5, 2.0]
+    with pytest.raises(ExpressionError, match=r"'1/x2' cannot be evaluated \(division by zero"):
+        evaluate([4.0, 0.0])
+    with pytest.raises(ExpressionError, match=r"'sqrt\(x1\)' cannot be evaluated"):
+        evaluate([-1.0, 1.0])
+    with pytest.raises(ExpressionError, match=r"'x1 \+ 1' does not evaluate to a finite number"):
+        compile_vector(exprs[:1], ["x1"])([1.7e308])
+    with pytest.raises(ExpressionError, match=r"exponent 100.0 is too large"):
+        compile_vector([Expression("x1**x2", {"x1", "x2"})], ["x1", "x2"])([2.0, 100.0])
+
+
+def test_compile_vector_later_names_win() -> None:
+    """The order is read like a dict built from it: a later duplicate wins."""
+    evaluate = compile_vector([Expression("a - b", {"a", "b"})], ["a", "b", "a"])
+    assert evaluate([1.0, 2.0, 10.0]) == [8.0]
