@@ -73,11 +73,15 @@ def _hinf_stable(ev: _Evaluator, rtol: float, hint: float = math.nan, first_leve
         # them; the few it cannot place clearly below (the one between the peak's own pair) are
         # evaluated directly, with their error bound.
         tol_m = max(1e-6, 10.0 * ev.modal_error)
-        near = mids[ev.f_values(mids) > gamma**2 * (1.0 - tol_m)] if mids.size else mids
-        if near.size <= 3 and math.isfinite(w) and np.all(
+        flagged = np.flatnonzero(ev.f_values(mids) > gamma**2 * (1.0 - tol_m))
+        if len(flagged) <= 3 and math.isfinite(w) and np.all(
                 np.abs(cand[1:] - w) <= 0.5 * _search_scale(ev, np.array([w]))):
+            # An interval whose middle half holds w needs no second point: sigma_max(w) is already
+            # bounded below the level (any point strictly inside the interval serves the argument).
+            near = [float(mids[i]) for i in flagged
+                    if not abs(w - mids[i]) <= 0.25 * (cand[i + 1] - cand[i])]
             if not any(sm * (1.0 + rm) > gamma for sm, rm in
-                       (ev._accurate_one(float(m), 0.2 * rtol) for m in near)):
+                       (ev._accurate_one(m, 0.2 * rtol) for m in near)):
                 # ... and the only candidates are the pair that the peak at w (a local maximum of
                 # the direct evaluation) puts next to the axis: no interval exceeds the level.
                 return low, w, _achieved(gamma, low, rtol), it, "hamiltonian"
@@ -106,7 +110,15 @@ def _prepare(A, B, C, D):
 def _hinf_norm(A, B, C, D, rtol: float, hint: float = math.nan, first_level=_first_level
                ) -> HinfNorm:
     """:func:`proofs_check.hinf.hinf_norm` (its Notes say what is guaranteed); ``hint`` is one more
-    Newton start for the first level, ``first_level`` the function that computes it."""
+    Newton start for the first level, ``first_level`` the function that computes it.
+
+    Floating-point exceptions are silenced once here (a frequency on a pole gives ``inf``, a flat
+    peak a zero curvature): every value that matters is tested for finiteness where it is used."""
+    with np.errstate(all="ignore"):
+        return _hinf_norm_of(A, B, C, D, rtol, hint, first_level)
+
+
+def _hinf_norm_of(A, B, C, D, rtol: float, hint: float, first_level) -> HinfNorm:
     As, Bs, Cs, D, modal = _prepare(A, B, C, D)
     if As.shape[0] == 0 or Bs.shape[1] == 0 or Cs.shape[0] == 0:
         value = float(np.linalg.norm(D, 2)) if D.size else 0.0

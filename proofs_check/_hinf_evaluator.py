@@ -15,6 +15,7 @@ from ._hinf_exact_sum import _exact_residual, _Rows
 from ._hinf_modal import EPS, _Modal
 
 _zgetrf, _zgetrs = scipy.linalg.lapack.zgetrf, scipy.linalg.lapack.zgetrs
+_zgesdd, _dgesdd = scipy.linalg.lapack.zgesdd, scipy.linalg.lapack.dgesdd
 _EPS_LD = float(np.finfo(np.longdouble).eps)   # 2^-63 on x86 (80-bit), EPS where longdouble is double
 _MODAL_KAPPA_MAX = 1e8   # above this eigenvector condition the modal form is not used for Newton
 
@@ -31,16 +32,18 @@ class _Evaluator:
         if self.modal_ok:    # residues c_i b_i^T of G(s) = D + sum_i c_i b_i^T / (s - lambda_i)
             L, Rm = C @ modal.V, modal.W @ B
             self.res = (L.T[:, :, None] * Rm[:, None, :]).reshape(self.n, -1)
-        self.sigma_d = float(np.linalg.norm(D, 2)) if D.size else 0.0
+        self.sigma_d = _norm2(D)
         # Relative error of the modal form near the least damped resonance, to first order: the
         # eigenvalues are off by about eps ||A|| kappa, which the peak feels divided by |Re lambda|.
         self.modal_error = math.inf
         if self.modal_ok and self.n and modal.W is not None:
-            kappa_i = np.linalg.norm(modal.V, axis=0) * np.linalg.norm(modal.W, axis=1)
+            aV, aW = np.abs(modal.V), np.abs(modal.W)
+            kappa_i = np.sqrt((aV * aV).sum(axis=0) * (aW * aW).sum(axis=1))
             with np.errstate(divide="ignore"):
-                self.modal_error = float(10 * EPS * np.linalg.norm(A)
+                self.modal_error = float(10 * EPS * math.sqrt((A * A).sum())
                                          * np.max(kappa_i / np.abs(self.lam.real)))
         self.vector = min(B.shape[1], C.shape[0]) == 1
+        self.D_flat = D.reshape(1, -1)
         self.CH = np.asfortranarray(C.T.astype(complex))
         self.Bc = np.asfortranarray(B.astype(complex))
         self.B_ld, self.CH_ld = B.astype(np.clongdouble), self.CH.astype(np.clongdouble)
@@ -69,9 +72,7 @@ class _Evaluator:
     def f_values(self, w):
         """:math:`\\bar\\sigma^2` only (the screening of the starts)."""
         if self.modal_ok:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                r = 1.0 / (1j * w[:, None] - self.lam[None, :])
-            G = self.D.reshape(1, -1) + r @ self.res
+            G = self.D_flat + (1.0 / (1j * w[:, None] - self.lam[None, :])) @ self.res
             if self.vector:
                 return np.sum(G.real ** 2 + G.imag ** 2, axis=1)
             G = G.reshape((w.size,) + self.D.shape)
@@ -97,7 +98,23 @@ class _Evaluator:
         return self.D[None] + self.C @ X1, -1j * (self.C @ X2), -2.0 * (self.C @ X3)
 
     def f_derivatives(self, w):
-        return self._f_from(w, *self._g(w))
+        """:math:`f = \\bar\\sigma^2` and its first two derivatives in :math:`\\omega` at ``w``."""
+        if not self.modal_ok:
+            return self._f_from(w, *self._g(w))
+        k = w.size
+        r = 1.0 / (1j * w[:, None] - self.lam[None, :])
+        r2 = r * r
+        # one product for G - D, its derivative times j and half its second derivative times -1
+        P = np.concatenate((r, r2, r2 * r)) @ self.res
+        g, q, t = P[:k] + self.D_flat, P[k:2 * k], P[2 * k:]
+        if self.vector:     # G' = -j q and G'' = -2 t: Re(conj(g) G') = Im(conj(g) q)
+            gc = g.conj()
+            f = (g.real * g.real + g.imag * g.imag).sum(axis=1)
+            f1 = 2.0 * (gc * q).imag.sum(axis=1)
+            f2 = 2.0 * ((q.real * q.real + q.imag * q.imag).sum(axis=1) - 2.0 * (gc * t).real.sum(axis=1))
+            return f, f1, f2
+        shape = (k,) + self.D.shape
+        return self._f_from(w, g.reshape(shape), (-1j * q).reshape(shape), (-2.0 * t).reshape(shape))
 
     def _f_from(self, w, G, G1, G2):
         if self.vector:
@@ -110,19 +127,20 @@ class _Evaluator:
             G, G1, G2 = (np.conj(np.swapaxes(X, 1, 2)) for X in (G, G1, G2))
         # f = largest eigenvalue of G^H G with eigenvector u; with M1 = G1^H G + G^H G1 and
         # M2 = G2^H G + G^H G2 + 2 G1^H G1: f' = u^H M1 u, f'' = u^H M2 u + 2 sum_l |u_l^H M1 u|^2 / gap_l
-        # (perturbation theory of a simple eigenvalue), every term through products with G U.
-        ev, U = np.linalg.eigh(np.conj(np.swapaxes(G, 1, 2)) @ G)
+        # (perturbation theory of a simple eigenvalue), every term through v_i = G_i u.
+        GH = np.conj(np.swapaxes(G, 1, 2))
+        ev, U = np.linalg.eigh(GH @ G)
         f = ev[:, -1]
-        GU, G1U = G @ U, G1 @ U
-        gu, g1u, g2u = GU[:, :, -1], G1U[:, :, -1], (G2 @ U[:, :, -1:])[:, :, 0]
-        f1 = 2.0 * np.sum((g1u.conj() * gu).real, axis=1)
-        f2 = 2.0 * np.sum((g2u.conj() * gu).real + np.abs(g1u) ** 2, axis=1)
-        cross = (np.einsum("kpl,kp->kl", G1U[:, :, :-1].conj(), gu)
-                 + np.einsum("kpl,kp->kl", GU[:, :, :-1].conj(), g1u))
+        v, v1, v2 = np.stack((G, G1, G2)) @ U[:, :, -1:]         # (k, rows, 1) each
+        f1 = 2.0 * (v1.conj() * v).real.sum(axis=(1, 2))
+        f2 = 2.0 * ((v2.conj() * v).real + (v1.real * v1.real + v1.imag * v1.imag)).sum(axis=(1, 2))
+        # u_l^H M1 u for the other eigenvectors u_l: U^H (G1^H v + G^H v1), all but the last entry
+        cross = (np.conj(np.swapaxes(U, 1, 2)) @ (np.conj(np.swapaxes(G1, 1, 2)) @ v + GH @ v1))
+        cross = cross[:, :-1, 0]
         gap = f[:, None] - ev[:, :-1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            f2 = f2 + 2.0 * np.where(gap > 0, np.abs(cross) ** 2 / gap, 0.0).sum(axis=1)
-        return f, f1, f2
+            terms = (cross.real * cross.real + cross.imag * cross.imag) / gap
+        return f, f1, f2 + 2.0 * np.where(gap > 0, terms, 0.0).sum(axis=1)
 
     def accurate(self, w):
         r"""(sigma_max, relative error bound) at frequencies ``w``: LU solve, one correction from an
@@ -209,7 +227,20 @@ class _Evaluator:
               + g * (self.absC @ aX + self.absD)                              # D + C X
               + 2.0 * ((np.abs(s).astype(float) + s_err).T @ np.abs(dX))      # second order
               + 2 * EPS * np.abs(G))                                          # to double
-        sk = float(np.linalg.norm(G, 2)) if min(G.shape) > 1 else float(np.sqrt((np.abs(G) ** 2).sum()))
+        sk = _norm2(G)
         if not sk > 0 or not math.isfinite(sk):
             return sk, math.inf
         return sk, float(np.sqrt((dG * dG).sum())) / sk + 8 * EPS
+
+
+def _norm2(G: np.ndarray) -> float:
+    """Largest singular value of a small matrix (LAPACK ``gesdd`` without vectors, as
+    ``numpy.linalg.norm(G, 2)`` computes it, without its overhead); 0 for an empty one."""
+    if G.size == 0 or not G.any():
+        return 0.0
+    if min(G.shape) == 1:
+        return float(np.sqrt((G.real * G.real + G.imag * G.imag).sum()))
+    if not np.isfinite(G).all():
+        return math.nan
+    s, info = (_zgesdd if np.iscomplexobj(G) else _dgesdd)(G, compute_uv=0)[1::2]
+    return float(s[0]) if info == 0 else float(np.linalg.norm(G, 2))

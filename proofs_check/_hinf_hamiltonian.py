@@ -9,11 +9,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 
 from ._hinf_symplectic import hamiltonian_eigenvalues
 
+_dgeev = scipy.linalg.lapack.dgeev
 _IMAG_AXIS_RTOL = 1e-6   # loose on purpose: a false candidate only costs one more Newton start
-_STRUCTURED_MIN_N = 24   # below this order numpy's dense eigenvalues are as fast as MB03XD
+_STRUCTURED_MIN_N = 16   # below this order numpy's dense eigenvalues are faster than MB03XD (measured)
 
 
 def _hamiltonian_blocks(A, B, C, D, gamma):
@@ -52,8 +54,14 @@ def _dense(Af, upper, lower):
 
 def _crossing_frequencies(Hm: np.ndarray) -> np.ndarray:
     """Candidate :math:`\\omega \\ge 0` with :math:`j\\omega` (nearly) an eigenvalue of ``Hm``."""
-    lam = np.linalg.eigvals(Hm)
-    scale = max(float(np.linalg.norm(Hm, 1)), 1e-300)
+    norm1 = float(np.abs(Hm).sum(axis=0).max())
+    scale = max(norm1, 1e-300)
+    lam = None
+    if math.isfinite(norm1):        # LAPACK directly (numpy's eigvals, which raises, otherwise)
+        wr, wi, _, _, info = _dgeev(Hm, compute_vl=0, compute_vr=0)
+        lam = wr + 1j * wi if info == 0 else None
+    if lam is None:
+        lam = np.linalg.eigvals(Hm)
     near = np.abs(lam.real) <= _IMAG_AXIS_RTOL * scale
     return np.unique(np.abs(lam[near].imag))
 

@@ -47,8 +47,8 @@ class _Modal:
         except np.linalg.LinAlgError:
             self.W = None
         self.radii = self._radii(A)
-        self.kappa = (np.inf if self.W is None else
-                      float(np.linalg.norm(self.V, 1) * np.linalg.norm(self.W, 1)))
+        self.kappa = (np.inf if self.W is None else     # 1-norms: largest column sums
+                      float(np.abs(self.V).sum(axis=0).max() * np.abs(self.W).sum(axis=0).max()))
         del n
 
     def _radii(self, A: np.ndarray) -> np.ndarray:

@@ -21,34 +21,37 @@ def _newton_step(f, f1, f2, scale):
     """Newton step on f (a gradient step of length ``scale`` where f is not concave); 0 where the
     predicted gain f1^2 / (2 |f2|) is below 1e-13 f (the value is then settled; the location is
     refined by the direct evaluation of :func:`_polished_bound`)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        step = np.where(f2 < 0, -f1 / f2, np.sign(f1) * scale)
-        settled = (f2 < 0) & (f1 * f1 <= -2e-13 * f * f2)
-    step = np.where(settled | ~np.isfinite(step), 0.0, step)
+    concave = f2 < 0
+    step = np.where(concave, -f1 / f2, np.sign(f1) * scale)
+    step[(concave & (f1 * f1 <= -2e-13 * f * f2)) | ~np.isfinite(step)] = 0.0
     return np.minimum(np.maximum(step, -scale), scale)
 
 
 def _newton_peaks(ev: _Evaluator, w0: np.ndarray, scale: np.ndarray):
     r"""Local maxima of :math:`\bar\sigma^2` from the starts ``w0``: Newton steps (gradient steps of
     length ``scale`` where the function is not concave), a step that does not increase the value is
-    cut by 4 and retried; returns the best frequency seen from each start and its (search) value."""
+    cut by 4 and retried; returns the best frequency seen from each start and its (search) value.
+
+    Every start is evaluated at every iteration while any is still moving (a handful of starts: one
+    batched evaluation costs about as much as a smaller one); the settled ones keep their point."""
     f, f1, f2 = ev.f_derivatives(w0)
     w, best_f = w0.copy(), np.where(np.isfinite(f), f, -np.inf)
     step = _newton_step(f, f1, f2, scale)
-    active = np.flatnonzero(np.abs(step) > 1e-10 * scale)
+    tiny = 1e-10 * scale
+    live = np.abs(step) > tiny
     cuts = np.zeros(w0.size, int)
     for _ in range(_NEWTON_STEPS):
-        if active.size == 0:
+        if not live.any():
             break
-        wn = np.maximum(w[active] + step[active], 0.0)
+        wn = np.where(live, np.maximum(w + step, 0.0), w)
         fn, f1n, f2n = ev.f_derivatives(wn)
-        up = np.isfinite(fn) & (fn > best_f[active])
-        acc, rej = active[up], active[~up]
-        w[acc], best_f[acc], cuts[acc] = wn[up], fn[up], 0
-        step[acc] = _newton_step(fn[up], f1n[up], f2n[up], scale[acc])
-        step[rej] *= 0.25
-        cuts[rej] += 1
-        active = active[(np.abs(step[active]) > 1e-10 * scale[active]) & (cuts[active] < 4)]
+        up = live & np.isfinite(fn) & (fn > best_f)
+        rejected = live & ~up
+        w = np.where(up, wn, w)
+        best_f = np.where(up, fn, best_f)
+        step = np.where(up, _newton_step(fn, f1n, f2n, scale), np.where(rejected, 0.25 * step, step))
+        cuts = np.where(up, 0, cuts + rejected)
+        live &= (np.abs(step) > tiny) & (cuts < 4)
     return w, best_f
 
 

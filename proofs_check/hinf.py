@@ -21,7 +21,7 @@ stiff loops (entries :math:`\\omega^2` next to 1) from losing digits.
 
 The eigenvalues of :math:`\\mathcal{H}(\\gamma)` come from SLICOT's structure-preserving ``MB03XD``
 (backward stable like the dense QR algorithm, about a third of its work; :mod:`._hinf_symplectic`) from
-order 24 on when slycot is installed, else from numpy's dense ``eigvals``; the same band decides the
+order 16 on when slycot is installed, else from numpy's dense ``eigvals``; the same band decides the
 candidate crossings on both paths. The implementation is split by idea: :mod:`._hinf_modal` (balancing,
 stability), :mod:`._hinf_evaluator` and :mod:`._hinf_exact_sum` (:math:`\\bar\\sigma` and its bound),
 :mod:`._hinf_peaks` (Newton, lower bounds), :mod:`._hinf_hamiltonian` (the level test),
@@ -86,7 +86,9 @@ def hinf_norm(A, B, C, D, rtol: float = 1e-9) -> HinfNorm:
        ulps wide cannot be sampled closer); :math:`r = \\gamma / v - 1`. The eigenvalues of
        :math:`\\mathcal{H}(\\gamma)` within ``1e-6 ||H||`` of the axis are the candidate crossings
        (with 0). Every interval where :math:`\\bar\\sigma > \\gamma` has both ends among the true
-       crossings, so it contains a midpoint of consecutive candidates (the classical argument);
+       crossings, so it contains a midpoint of consecutive candidates (the classical argument;
+       any point strictly inside serves as well, so an interval whose middle half holds the peak
+       frequency already bounded below the level needs no second evaluation);
        the midpoints are evaluated, and Newton runs from every candidate and midpoint, so that a
        crossing whose computed frequency is off (stiff or lightly damped loops, where the
        eigenvalues of :math:`\\mathcal{H}` lose digits) still leads to the peak. If nothing reaches
@@ -134,10 +136,11 @@ def level_test(A, B, C, D, gamma: float) -> tuple[float, float]:
     As, Bs, Cs, D, modal = _prepare(A, B, C, D)
     if As.shape[0] == 0 or Bs.shape[1] == 0 or Cs.shape[0] == 0:
         return (float(np.linalg.norm(D, 2)) if D.size else 0.0), math.inf
-    ev = _Evaluator(As, Bs, Cs, D, modal)
-    cand = np.unique(np.concatenate([[0.0], _level_crossings(As, Bs, Cs, D, gamma)]))
-    w, _ = _best_local_maximum(ev, np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])]))
-    return _lower_bound(ev, w)[1], w
+    with np.errstate(all="ignore"):
+        ev = _Evaluator(As, Bs, Cs, D, modal)
+        cand = np.unique(np.concatenate([[0.0], _level_crossings(As, Bs, Cs, D, gamma)]))
+        w, _ = _best_local_maximum(ev, np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])]))
+        return _lower_bound(ev, w)[1], w
 
 
 def _undecided_checks(i, exact, gamma, prefix):
@@ -178,6 +181,11 @@ def _vertex_checks(i, system, gamma, rtol, prefix):
 def _grid_check(i, system, exact, prefix):
     """``hinf-grid``: the grid's best point and one more level test at ``(1 + 100 rtol) value``, both
     as certified lower bounds (:func:`_lower_bound`), must not exceed that certified upper bound."""
+    with np.errstate(all="ignore"):
+        return _grid_check_of(i, system, exact, prefix)
+
+
+def _grid_check_of(i, system, exact, prefix):
     grid = hinf_norm_grid(*system)
     As, Bs, Cs, D, modal = _prepare(*system)
     evaluator = _Evaluator(As, Bs, Cs, D, modal)

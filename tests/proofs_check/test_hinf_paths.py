@@ -189,3 +189,32 @@ def test_structured_eigenvalues_from_concurrent_threads():
         together = list(pool.map(lambda b: symplectic.hamiltonian_eigenvalues(*b)[0], blocks * 4))
     for k, lam in enumerate(together):
         np.testing.assert_array_equal(lam, alone[k % len(blocks)])
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.002, 0.01, 0.05, -0.01, -0.002])
+def test_a_first_level_beside_the_peak_is_not_taken_for_the_norm(monkeypatch, offset):
+    """The level test lets the peak frequency w stand for the interval whose middle half holds it.
+    A first level ``offset`` half-widths beside the true peak (its own honest bound) puts w off the
+    middle of its pair of crossings: the midpoint is evaluated, exceeds the level, and the iteration
+    goes on to the true peak. At the peak itself (offset 0) the shortcut closes in one level test."""
+    from proofs_check import _hinf_peaks
+
+    A, B, C, D = second_order(3.0, 1e-4, 2.0, True)
+    half = 3e-4                                      # zeta w: the resonance's half-width
+    peak_w = 3.0 * math.sqrt(1 - 2e-8)               # the frequency of the peak, to 1e-16
+    calls = []
+
+    def beside(ev, want=0.0, hint=math.nan):
+        w = peak_w + offset * half
+        low, s, rel = _hinf_peaks._lower_bound(ev, w, want)
+        calls.append(w)
+        return low, s, w, rel
+
+    monkeypatch.setattr(hinf, "_first_level", beside)
+    h = hinf._hinf_norm(A, B, C, D, rtol=1e-9)
+    assert calls, "the replaced first level was not used"
+    assert_bracket(h, closed_form_peak(A, B, C), 1e-9)
+    if offset == 0.0:
+        assert h.iterations == 1
+    else:   # sigma_max at w is below the peak by about offset^2 / 2: far more than rtol
+        assert abs(h.frequency - peak_w) < abs(offset) * half
