@@ -15,6 +15,7 @@ from ._hinf_bracket import HinfNorm
 from ._hinf_modal import EPS, _as_system, _balance, stability
 
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+_CHUNK_ENTRIES = 1 << 20
 
 
 def _hessenberg_solve(Hs: np.ndarray, omegas: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -25,55 +26,89 @@ def _hessenberg_solve(Hs: np.ndarray, omegas: np.ndarray, R: np.ndarray) -> np.n
     """
     n = Hs.shape[0]
     k = omegas.size
+    chunk = max(1, _CHUNK_ENTRIES // max(n * n, 1))
+    if k > chunk:       # bounded memory: the frequencies in chunks of about 16 MB of matrices
+        return np.concatenate([_hessenberg_solve(Hs, omegas[i:i + chunk], R)
+                               for i in range(0, k, chunk)])
     M = np.broadcast_to(-Hs.astype(complex), (k, n, n)).copy()
     M[:, np.arange(n), np.arange(n)] += 1j * omegas[:, None]
     X = np.broadcast_to(R.astype(complex), (k,) + R.shape).copy()
     for j in range(n - 1):
         swap = np.abs(M[:, j + 1, j]) > np.abs(M[:, j, j])
-        if swap.any():
+        if swap.any():      # rows j and j + 1 (zero left of column j in both)
             idx = np.flatnonzero(swap)
-            M[idx, j:j + 2] = M[idx][:, [j + 1, j]]
-            X[idx, j:j + 2] = X[idx][:, [j + 1, j]]
+            M[idx, j:j + 2, j:] = M[idx, j + 1::-1, j:][:, :2] if j == 0 else M[idx, j + 1:j - 1:-1, j:]
+            X[idx, j:j + 2] = X[idx, j + 1::-1][:, :2] if j == 0 else X[idx, j + 1:j - 1:-1]
         f = M[:, j + 1, j] / M[:, j, j]
         M[:, j + 1, j:] -= f[:, None] * M[:, j, j:]
         X[:, j + 1, :] -= f[:, None] * X[:, j, :]
     for j in range(n - 1, -1, -1):  # back substitution on the upper triangle
-        X[:, j, :] -= np.einsum("ki,kip->kp", M[:, j, j + 1:], X[:, j + 1:, :])
+        X[:, j, :] -= (M[:, j:j + 1, j + 1:] @ X[:, j + 1:, :])[:, 0, :]
         X[:, j, :] /= M[:, j, j][:, None]
     return X
 
 
+_FEW = 24    # up to this many frequencies: one batched LU solve (O(k n^3) in LAPACK) beats the
+             # Hessenberg elimination (O(k n^2), but n Python steps)
+
+
+class _Response:
+    """:math:`G(j\\omega)` of one system for many calls: balanced and reduced to Hessenberg form
+    once (an orthogonal similarity), then solved per batch of frequencies."""
+
+    def __init__(self, A, B, C, D):
+        A, B, C, D = _as_system(A, B, C, D)
+        self.D = D
+        self.n = A.shape[0]
+        if self.n:
+            A, B, C = _balance(A, B, C)
+            self.Hs, Q = scipy.linalg.hessenberg(A, calc_q=True)
+            self.QtB, self.CQ = Q.T @ B, C @ Q
+        self.sigma_d = float(np.linalg.norm(D, 2)) if D.size else 0.0
+
+    def response(self, omegas: np.ndarray) -> np.ndarray:
+        if self.n == 0:
+            return np.broadcast_to(self.D.astype(complex), (omegas.size,) + self.D.shape).copy()
+        if omegas.size <= _FEW:
+            M = -np.broadcast_to(self.Hs.astype(complex), (omegas.size, self.n, self.n))
+            M = M + 1j * omegas[:, None, None] * np.eye(self.n)
+            X = np.linalg.solve(M, np.broadcast_to(self.QtB.astype(complex),
+                                                   (omegas.size,) + self.QtB.shape))
+        else:
+            X = _hessenberg_solve(self.Hs, omegas, self.QtB)
+        return self.D[None] + self.CQ @ X
+
+    def sigma(self, omegas) -> np.ndarray:
+        omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
+        out = np.empty(omegas.size)
+        finite = np.isfinite(omegas)
+        out[~finite] = self.sigma_d
+        if finite.any():
+            G = self.response(omegas[finite])
+            if min(G.shape[1:]) == 1:
+                out[finite] = np.sqrt((G.real ** 2 + G.imag ** 2).sum(axis=(1, 2)))
+            else:
+                out[finite] = np.linalg.svd(G, compute_uv=False)[:, 0]
+        return out
+
+
 def frequency_response(A, B, C, D, omegas) -> np.ndarray:
     """:math:`G(j\\omega) = D + C (j\\omega I - A)^{-1} B` for an array of frequencies, shape (k, ny, p)."""
-    A, B, C, D = _as_system(A, B, C, D)
-    omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
-    if A.shape[0] == 0:
-        return np.broadcast_to(D.astype(complex), (omegas.size,) + D.shape).copy()
-    A, B, C = _balance(A, B, C)
-    Hs, Q = scipy.linalg.hessenberg(A, calc_q=True)
-    X = _hessenberg_solve(Hs, omegas, Q.T @ B)
-    return D[None] + np.einsum("ij,kjp->kip", C @ Q, X)
+    return _Response(A, B, C, D).response(np.atleast_1d(np.asarray(omegas, dtype=float)))
 
 
 def sigma_max(A, B, C, D, omegas) -> np.ndarray:
     """Largest singular value of :math:`G(j\\omega)` for each frequency (``omega = inf`` gives D)."""
-    omegas = np.atleast_1d(np.asarray(omegas, dtype=float))
-    out = np.empty(omegas.size)
-    finite = np.isfinite(omegas)
-    D2 = np.atleast_2d(np.asarray(D, dtype=float))
-    out[~finite] = np.linalg.norm(D2, 2) if D2.size else 0.0
-    if finite.any():
-        G = frequency_response(A, B, C, D, omegas[finite])
-        out[finite] = np.linalg.svd(G, compute_uv=False).max(axis=1)
-    return out
+    return _Response(A, B, C, D).sigma(omegas)
 
 
-def _golden_refine(A, B, C, D, lo, hi, iterations=60):
+def _golden_refine(resp: _Response, lo, hi, iterations=60):
     """Maximize :math:`\\sigma_{\\max}` on every bracket ``[lo_i, hi_i]`` at once (golden section)."""
     a, b = lo.copy(), hi.copy()
     c = b - _GOLDEN * (b - a)
     d = a + _GOLDEN * (b - a)
-    fc, fd = sigma_max(A, B, C, D, c), sigma_max(A, B, C, D, d)
+    both = resp.sigma(np.concatenate([c, d]))
+    fc, fd = both[:c.size], both[c.size:]
     for _ in range(iterations):
         left = fc > fd
         b = np.where(left, d, b)
@@ -82,7 +117,7 @@ def _golden_refine(A, B, C, D, lo, hi, iterations=60):
         d_new = a + _GOLDEN * (b - a)
         c, d = np.where(left, c_new, d), np.where(left, c, d_new)
         fresh = np.where(left, c, d)
-        f = sigma_max(A, B, C, D, fresh)
+        f = resp.sigma(fresh)
         fc, fd = np.where(left, f, fd), np.where(left, fc, f)
     pts = np.concatenate([c, d])
     return pts, np.concatenate([fc, fd])
@@ -102,18 +137,19 @@ def hinf_norm_grid(A, B, C, D, n_points: int = 400) -> HinfNorm:
         return HinfNorm(math.inf, math.nan, False, math.nan, 0, "unstable", verdict)
     if B.shape[1] == 0 or C.shape[0] == 0:
         return HinfNorm(0.0, 0.0, True, math.nan, 0, "empty", verdict)
+    resp = _Response(A, B, C, D)
     modal = _modal_frequencies(A)
     lo = modal.min() / 100 if modal.size else 1e-3
     hi = modal.max() * 100 if modal.size else 1e3
     w = np.unique(np.concatenate([[0.0], np.logspace(np.log10(lo), np.log10(hi), n_points), modal]))
-    s = sigma_max(A, B, C, D, w)
+    s = resp.sigma(w)
     interior = np.flatnonzero((s[1:-1] >= s[:-2]) & (s[1:-1] >= s[2:])) + 1
     top = interior[np.argsort(s[interior])[::-1][:5]]
     pts, vals = w, s
     if top.size:
-        rp, rv = _golden_refine(A, B, C, D, w[top - 1], w[top + 1])
+        rp, rv = _golden_refine(resp, w[top - 1], w[top + 1])
         pts, vals = np.concatenate([w, rp]), np.concatenate([s, rv])
-    pts, vals = np.append(pts, math.inf), np.append(vals, sigma_max(A, B, C, D, [math.inf]))
+    pts, vals = np.append(pts, math.inf), np.append(vals, resp.sigma_d)
     j = int(np.argmax(vals))
     return HinfNorm(float(vals[j]), float(pts[j]), verdict == "stable", math.nan, int(pts.size),
                     "grid", verdict)

@@ -18,6 +18,7 @@ from proofs_check.hinf import (
     frequency_response,
     hinf_norm,
     hinf_norm_grid,
+    sigma_max,
 )
 
 
@@ -122,6 +123,34 @@ def test_frequency_response_matches_direct_solve():
     G = frequency_response(A, B, C, D, w)
     direct = [D + C @ np.linalg.solve(1j * x * np.eye(len(A)) - A, B) for x in w]
     np.testing.assert_allclose(G, direct, rtol=1e-10, atol=1e-12)
+
+
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 12), p=st.integers(1, 3),
+       count=st.sampled_from([1, 3, 24, 25, 130]), tiny_chunks=st.booleans())
+def test_frequency_response_paths_match_a_solve_per_frequency(seed, n, p, count, tiny_chunks):
+    """Few frequencies (one batched LU) and many (the Hessenberg elimination, its row swaps and its
+    chunks) give numpy's dense solve at every frequency; the diagonal is made small against the
+    subdiagonal so that rows are swapped at some frequencies and not at others."""
+    import proofs_check._hinf_response as response
+
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((n, n)) * 10.0 ** rng.uniform(-2, 2, (n, 1))
+    A[np.diag_indices(n)] *= 1e-3
+    B, C, D = rng.standard_normal((n, p)), rng.standard_normal((2, n)), rng.standard_normal((2, p))
+    w = np.sort(np.abs(rng.standard_normal(count)) * 10.0 ** rng.uniform(-2, 2, count))
+    with pytest.MonkeyPatch.context() as patch:
+        if tiny_chunks:
+            patch.setattr(response, "_CHUNK_ENTRIES", 3 * n * n)
+        G = frequency_response(A, B, C, D, w)
+    for k, x in enumerate(w):
+        M = 1j * x * np.eye(n) - A
+        if np.linalg.cond(M) > 1e5:
+            continue
+        direct = D + C @ np.linalg.solve(M, B)
+        np.testing.assert_allclose(G[k], direct, rtol=1e-7, atol=1e-9 * np.abs(direct).max())
+    s = sigma_max(A, B, C, D, np.append(w, np.inf))
+    assert s[-1] == pytest.approx(np.linalg.norm(D, 2), rel=1e-12)
+    np.testing.assert_allclose(s[:-1], np.linalg.svd(G, compute_uv=False)[:, 0], rtol=1e-12)
 
 
 def test_check_hinf_passes_and_fails():
