@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -112,18 +113,84 @@ def _timed(fns: list[Callable[[], Any]], repeats: int) -> tuple[list[float], lis
     return best, outs
 
 
-def baseline_from_git(rev: str) -> Callable[..., Any]:
-    """``hinf_norm`` of the ``proofs_check`` package as of git revision ``rev``, exported to a temporary
-    directory and imported as ``proofs_check_at_<rev>`` (its relative imports stay inside it)."""
-    root = Path(__file__).resolve().parent.parent
+def baseline_module(rev: str) -> Any:
+    """``proofs_check.hinf`` as of git revision ``rev``, exported to a temporary directory and
+    imported as ``proofs_check_at_<rev>.hinf`` (its relative imports stay inside it)."""
     name = "proofs_check_at_" + "".join(c for c in rev if c.isalnum())
-    folder = Path(tempfile.mkdtemp(prefix="hinf-baseline-"))
-    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "proofs_check"], check=True,
-                             capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
-    (folder / "proofs_check").rename(folder / name)
-    sys.path.insert(0, str(folder))
-    return importlib.import_module(f"{name}.hinf").hinf_norm
+    if name not in sys.modules:
+        root = Path(__file__).resolve().parent.parent
+        folder = Path(tempfile.mkdtemp(prefix="hinf-baseline-"))
+        archive = subprocess.run(["git", "-C", str(root), "archive", rev, "proofs_check"],
+                                 check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+        (folder / "proofs_check").rename(folder / name)
+        sys.path.insert(0, str(folder))
+    return importlib.import_module(f"{name}.hinf")
+
+
+def baseline_from_git(rev: str) -> Callable[..., Any]:
+    """``hinf_norm`` of the ``proofs_check`` package as of git revision ``rev``
+    (:func:`baseline_module`)."""
+    return baseline_module(rev).hinf_norm
+
+
+def certificate_systems(family: str, n: int, seed: int, vertices: int = 4,
+                        points: int = 50) -> tuple[list[tuple], list[tuple]]:
+    """A certificate's H-infinity workload: ``vertices`` systems (the family's ``A`` perturbed by 10 %
+    entrywise, the same B, C, D) and ``points`` systems on the simplex of those vertices."""
+    A, B, C, D = system(family, n, seed)
+    rng = np.random.default_rng(seed + 7)
+    verts = [(A * (1 + 0.1 * rng.uniform(-1, 1, A.shape)) * (A != 0), B, C, D) for _ in range(vertices)]
+    beta = rng.dirichlet(np.ones(vertices), points)
+    grid = [(sum(b * v[0] for b, v in zip(row, verts, strict=True)), B, C, D) for row in beta]
+    return verts, grid
+
+
+def certificate_cost(sizes: tuple[int, ...] = (10, 20, 40), families: tuple[str, ...] = (
+        "random 1x1", "chain 4x4"), seeds: int = 3, repeats: int = 3,
+        baseline_rev: str | None = None) -> dict[str, Any]:
+    """What a certificate pays for its H-infinity checks: ``check_hinf`` on 4 vertices (the certified
+    bracket per vertex, Theorem 1, and the grid lower bound of ``hinf-grid``) plus ``hinf_norm_many``
+    on 50 simplex points, against AB13DD on the same 54 systems (one norm each, no second method);
+    with ``baseline_rev``, proofs_check of that revision in the same interleaved loop."""
+    from proofs_check import hinf
+
+    base = baseline_module(baseline_rev) if baseline_rev else None
+    rows = []
+    for n in sizes:
+        for family in families:
+            times: dict[str, list[float]] = defaultdict(list)
+            for seed in range(seeds):
+                verts, grid = certificate_systems(family, n, seed)
+                worst = max(ab13dd(*v)[0] for v in verts + grid)
+                gamma = 1.05 * worst
+
+                def run(mod, verts=verts, grid=grid, gamma=gamma):
+                    mod.check_hinf(verts, gamma)
+                    mod.hinf_norm_many(grid)
+
+                every = verts + grid
+                fns = [lambda: run(hinf), lambda every=every: [ab13dd(*v) for v in every]]
+                if base is not None:
+                    fns.append(lambda: run(base))
+                best, _ = _timed(fns, repeats)
+                times["ours"].append(best[0])
+                times["ab13dd"].append(best[1])
+                if base is not None:
+                    times["baseline"].append(best[2])
+            med = statistics.median
+            row = {"n": n, "family": family, "seeds": seeds,
+                   "ours_ms": 1e3 * med(times["ours"]), "ab13dd_ms": 1e3 * med(times["ab13dd"]),
+                   "ratio_ab13dd": med(a / b for a, b in zip(times["ours"], times["ab13dd"],
+                                                             strict=True))}
+            if base is not None:
+                row.update(baseline_ms=1e3 * med(times["baseline"]),
+                           speedup=med(b / a for a, b in zip(times["ours"], times["baseline"],
+                                                             strict=True)))
+            rows.append(row)
+    return {"rows": rows, "baseline_rev": baseline_rev,
+            "run": {"start_utc": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                    "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"), "repeats": repeats}}
 
 
 def one_case(family: str, n: int, seed: int, repeats: int = 5,

@@ -84,6 +84,13 @@ def hinf_cases(per_row: int = 25, repeats: int = 3, baseline_rev: str | None = N
     return hinf_suite.suite(per_row=per_row, repeats=repeats, baseline_rev=baseline_rev)
 
 
+def hinf_certificate_cost(baseline_rev: str | None = None) -> dict[str, Any]:
+    """A certificate's H-infinity checks (:func:`hinf_suite.certificate_cost`) at n = 10, 20, 40."""
+    import hinf_suite
+
+    return hinf_suite.certificate_cost(baseline_rev=baseline_rev)
+
+
 # -- task 5 -------------------------------------------------------------------------------------
 
 def grid_eigs(n: int, points: int = 10_000, vertices: int = 4, seed: int = 0) -> dict[str, Any]:

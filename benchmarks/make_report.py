@@ -394,7 +394,28 @@ def hinf_vs_ab13dd_section(lines: list[str], targets: list[list[Any]]) -> list[s
     ax.axhline(2, color="k", ls="--", lw=0.8)
     ax.set(xlabel="n", ylabel="median time(hinf_norm) / time(AB13DD)", yscale="log", xscale="log")
     ax.legend()
-    return lines + [save_fig(fig, "bench_hinf.png"), ""]
+    lines += [save_fig(fig, "bench_hinf.png"), ""]
+    return certificate_cost_lines(lines)
+
+
+def certificate_cost_lines(lines: list[str]) -> list[str]:
+    d = (load("hinf") or {}).get("certificate")
+    if not d:
+        return lines
+    rows = d["rows"]
+    base = d.get("baseline_rev")
+    lines += ["**A certificate's H-infinity work** (`hinf_suite.certificate_cost`): `check_hinf` on 4 "
+              "vertices (the certified bracket of each, and the frequency-grid lower bound of its "
+              "`hinf-grid` check) plus `hinf_norm_many` on 50 simplex points, against AB13DD on the same "
+              f"54 systems (one norm each, no second method); {rows[0]['seeds']} seeds per row, "
+              "medians, minimum of interleaved rounds"
+              + (f"; 'before' is proofs_check as of {base}, timed in the same loop" if base else "")
+              + ".", ""]
+    lines += table(["n", "family", "proofs_check ms", "AB13DD ms", "ratio"]
+                   + (["before ms", "speed-up vs before"] if base else []),
+                   [[r["n"], r["family"], r["ours_ms"], r["ab13dd_ms"], r["ratio_ab13dd"]]
+                    + ([r["baseline_ms"], r["speedup"]] if base else []) for r in rows])
+    return lines + [""]
 
 
 def grid_eigenvalues_section(lines: list[str]) -> list[str]:

@@ -20,6 +20,14 @@ def test_hinf_vs_ab13dd(benchmark):
         iterations=1))
 
 
+def test_hinf_certificate_cost(benchmark):
+    """The H-infinity work of one certificate (4 vertices with their grid checks, 50 simplex points);
+    ``HINF_BASELINE_REV`` as above."""
+    save("hinf", "certificate", benchmark.pedantic(
+        kernels.hinf_certificate_cost, kwargs={"baseline_rev": os.environ.get("HINF_BASELINE_REV")},
+        rounds=1, iterations=1))
+
+
 @pytest.mark.parametrize("n", [5, 20, 60])
 def test_grid_eigs(benchmark, n):
     save("grid", str(n), benchmark.pedantic(kernels.grid_eigs, args=(n,), rounds=1, iterations=1))
