@@ -13,11 +13,13 @@ from reports._pdf import render_pdf
 from reports.sweep import render_sweep_html
 
 
-def render_reports(result: dict[str, Any], html: bool = True, pdf: bool = True) -> dict[str, bytes]:
-    """``{"report.html": ..., "report.pdf": ...}`` (those asked for), drawing every figure once."""
+def render_reports(result: dict[str, Any], html: bool = True, pdf: bool = True,
+                   early: dict[str, list[dict[str, Any]]] | None = None) -> dict[str, bytes]:
+    """``{"report.html": ..., "report.pdf": ...}`` (those asked for), drawing every figure once
+    (``early``: figure groups drawn before, :func:`reports._gallery.draw_group`)."""
     from reports._gallery import rendered_figures
 
-    rendered = rendered_figures(result, svg=html, png=pdf)
+    rendered = rendered_figures(result, svg=html, png=pdf, early=early)
     out: dict[str, bytes] = {}
     if html:
         out["report.html"] = render_html(result, rendered).encode("utf-8")
@@ -26,4 +28,22 @@ def render_reports(result: dict[str, Any], html: bool = True, pdf: bool = True) 
     return out
 
 
-__all__ = ["render_html", "render_pdf", "render_reports", "render_sweep_html", "structural_floor"]
+def draw_figure_group(result: dict[str, Any], name: str) -> list[dict[str, Any]]:
+    """One figure group drawn ahead of :func:`render_reports` (its ``early``): ``"pole_map"`` once the
+    design exists, ``"simulations"`` once ``result["simulations"]`` does; ValueError for any other."""
+    from reports._gallery import draw_group
+
+    return draw_group(result, name)
+
+
+def import_renderers() -> None:
+    """Import now what :func:`render_reports` would import on first use (matplotlib's Agg backend,
+    fpdf2, the figure modules): for a process that renders later and has time now."""
+    import fpdf  # noqa: F401
+    from matplotlib.backends import backend_agg  # noqa: F401
+
+    from reports import _gallery, _pdf, figures, sim_figures  # noqa: F401
+
+
+__all__ = ["draw_figure_group", "import_renderers", "render_html", "render_pdf", "render_reports",
+           "render_sweep_html", "structural_floor"]

@@ -26,6 +26,7 @@ from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, infeasible_message, outcome_of
 from ._outputs import MANIFEST, write_file_atomically, write_output_folder
 from ._progress import Progress
+from ._render_worker import RenderWorker
 from ._solvers import unavailable
 from ._traces import TRACES_FILE, split_traces
 
@@ -121,17 +122,22 @@ def simulate_all(doc: dict[str, Any], progress: Progress | None = None) -> list[
     return runs
 
 
-def render_files(doc: dict[str, Any], html: bool, pdf: bool) -> dict[str, bytes]:
-    """Every file of an output folder; the simulation traces go to simulations.npz, not results.json."""
+def render_files(doc: dict[str, Any], html: bool, pdf: bool,
+                 worker: RenderWorker | None = None) -> dict[str, bytes]:
+    """Every file of an output folder; the simulation traces go to simulations.npz, not results.json.
+    The reports come from ``worker`` when it has them (:mod:`lmifb.cli._render_worker`), else from here."""
     slim, traces = split_traces(doc)
     files = {"results.json": (json.dumps(slim, indent=1, allow_nan=False) + "\n").encode(),
              "controller.mat": controller_mat(doc)}
     if traces is not None:
         files[TRACES_FILE] = traces
     if html or pdf:
-        import reports
+        rendered = worker.render(doc, html, pdf) if worker is not None else None
+        if rendered is None:
+            import reports
 
-        files.update(reports.render_reports(doc, html=html, pdf=pdf))
+            rendered = reports.render_reports(doc, html=html, pdf=pdf)
+        files.update(rendered)
     return files
 
 
@@ -227,7 +233,17 @@ def _emit_json(payload: dict[str, Any]) -> None:
 
 
 def run_verify(args: Any) -> int:
-    """lmifb-verify: the whole job."""
+    """lmifb-verify: the whole job; the reports are rendered by a worker forked before the design
+    step, which meanwhile imports the renderers on the other core (:mod:`lmifb.cli._render_worker`)."""
+    worker = RenderWorker.start() if not (args.no_html and args.no_pdf) else None
+    try:
+        return _verify(args, worker)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _verify(args: Any, worker: RenderWorker | None) -> int:
     source = args.design
     progress = Progress.for_args(args)
     try:
@@ -239,16 +255,20 @@ def run_verify(args: Any) -> int:
         return _design_failed(args, exc, source)
     doc = design.to_json()
     doc["created"] = _now()
+    if worker is not None:                  # drawn while the simulations and the checker run
+        worker.draw_early("pole_map", doc)
     if not args.no_simulate:
         try:
             with progress.stage("simulating"):
                 doc["simulations"] = simulate_all(doc, progress)
         except DesignFileError as exc:   # a scenario that does not fit the designed loop
             return _design_failed(args, exc, source)
+        if worker is not None and doc["simulations"]:
+            worker.draw_early("simulations", doc)
     # certified as written: the traces go to simulations.npz, the checker reads the stored metrics
     with progress.stage("certifying with proofs_check (LMIs, grids, exact H-inf norms)"):
         doc["certificate"] = certify(split_traces(doc)[0], _design_document(source))
-    return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name), progress)
+    return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name), progress, worker)
 
 
 def _write_infeasible(args: Any, exc: BaseException, source: str, reports: bool,
@@ -284,13 +304,14 @@ def _fail(args: Any, outcome: Outcome, message: str) -> int:
     return code
 
 
-def _finish(args: Any, doc: dict[str, Any], out: Path, progress: Progress | None = None) -> int:
+def _finish(args: Any, doc: dict[str, Any], out: Path, progress: Progress | None = None,
+            worker: RenderWorker | None = None) -> int:
     cert = doc["certificate"]
     code = exit_code(cert["verdict"])
     written: Path | None = out
     try:
         with (progress or Progress(enabled=False)).stage("writing the outputs and the report"):
-            write_output_folder(out, render_files(doc, not args.no_html, not args.no_pdf))
+            write_output_folder(out, render_files(doc, not args.no_html, not args.no_pdf, worker))
     except OSError as exc:
         _log(f"{out}: cannot write outputs: {exc.strerror or exc}")
         written, code = None, exit_code(Outcome.WRITE_FAILED)

@@ -7,12 +7,15 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
+
 import reports
 
 
 def test_all_is_sorted_and_public():
     assert reports.__all__ == sorted(reports.__all__)
-    assert set(reports.__all__) == {"render_html", "render_pdf", "render_reports", "render_sweep_html",
+    assert set(reports.__all__) == {"draw_figure_group", "import_renderers", "render_html", "render_pdf",
+                                    "render_reports", "render_sweep_html",
                                     "structural_floor"}
     assert all(callable(getattr(reports, name)) for name in reports.__all__)
 
@@ -55,3 +58,19 @@ def test_render_reports_draws_once_and_matches_the_single_renderers(pendulum_res
     text = "".join(p.extract_text() for p in pypdf.PdfReader(io.BytesIO(files["report.pdf"])).pages)
     assert pendulum_result["certificate"]["verdict"].replace("-", " ").upper() in text.upper()
     assert set(reports.render_reports(pendulum_result, pdf=False)) == {"report.html"}
+
+
+def test_only_early_groups_are_drawn_early(pendulum_result):
+    from reports import _gallery
+
+    with pytest.raises(ValueError, match="figure group 'sigma' cannot be drawn early"):
+        _gallery.draw_group(pendulum_result, "sigma")
+
+
+def test_an_early_pole_map_is_used_as_drawn(pendulum_result):
+    from reports import _gallery
+
+    early = {"pole_map": [{"caption": "drawn before", "png": b"", "image": None, "aspect": 1.0, "width_px": 1}]}
+    found, _ = _gallery.rendered_figures(pendulum_result, early=early)
+    assert found[0]["caption"] == "drawn before"
+    assert [f["caption"] for f in found[1:]] == [f["caption"] for f in _gallery.rendered_figures(pendulum_result)[0][1:]]

@@ -1,0 +1,176 @@
+"""A second process that imports the renderers while ``lmifb-verify`` designs, then renders the reports.
+
+Equation numbers refer to the paper cited in README.md (none are used here). Importing matplotlib's
+Agg backend, fpdf2 and :mod:`reports` costs about half a second of one core, and the design, the
+simulations and proofs_check need none of it. :meth:`RenderWorker.start` forks, before the design
+step imports cvxpy, a child that imports the renderers and waits; :meth:`RenderWorker.render` sends it
+the finished document and receives the files :func:`reports.render_reports` made of it, the same
+function on the same document in a copy of the same interpreter, so the bytes are those an in-process
+rendering gives. Whatever goes wrong on that side (no ``os.fork``, the child died, an exception, a
+reply that does not arrive) makes :meth:`~RenderWorker.render` return None, and the caller renders in
+its own process: the worker only ever saves time. The child's output streams go to ``/dev/null``
+(the in-process fallback shows any error), it ends when the parent closes the pipe or goes away, and
+``LMIFB_RENDER_WORKER=0`` turns it off.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import queue
+import select
+import signal
+import struct
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+_HEADER = struct.Struct("!Q")
+_POLL_S = 1.0           # how often a waiting side checks that the other one is still there
+REPLY_TIMEOUT_S = 300.0  # a child that has not answered by then is killed (the parent renders itself)
+
+
+def _send(fd: int, payload: Any) -> None:
+    _send_pickled(fd, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _send_pickled(fd: int, blob: bytes) -> None:
+    view = memoryview(_HEADER.pack(len(blob)) + blob)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _receive(fd: int, keep_waiting: Callable[[], bool]) -> Any:
+    """One message from ``fd``; EOFError when the writer closed it, or when ``keep_waiting()``,
+    asked every ``_POLL_S`` seconds without data, says no."""
+    def exactly(count: int) -> bytes:
+        chunks, left = [], count
+        while left:
+            ready, _, _ = select.select([fd], [], [], _POLL_S)
+            if not ready:
+                if not keep_waiting():
+                    raise EOFError
+                continue
+            chunk = os.read(fd, min(left, 1 << 20))
+            if not chunk:
+                raise EOFError
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+
+    (size,) = _HEADER.unpack(exactly(_HEADER.size))
+    return pickle.loads(exactly(size))
+
+
+def _serve(requests: int, replies: int, parent: int) -> None:
+    """The child: warm up; draw each early figure group sent (``("early", group, doc)``); render the
+    request ``("render", doc, html, pdf)`` and send the files (or the error's name) back."""
+    devnull = os.open(os.devnull, os.O_RDWR)
+    for fd in (1, 2):      # not flushed: what the parent had buffered is the parent's to write
+        os.dup2(devnull, fd)
+    import reports
+
+    reports.import_renderers()
+
+    early: dict[str, Any] = {}
+    while True:
+        message = _receive(requests, lambda: os.getppid() == parent)
+        if message[0] == "early":
+            try:
+                early[message[1]] = reports.draw_figure_group(message[2], message[1])
+            except Exception:  # noqa: BLE001 -- the final rendering draws the group itself
+                early.pop(message[1], None)
+            continue
+        _, doc, html, pdf = message
+        try:
+            files: Any = reports.render_reports(doc, html=html, pdf=pdf, early=early)
+        except Exception as exc:  # noqa: BLE001 -- reported to the parent, which renders in-process
+            files = f"{type(exc).__name__}: {exc}"
+        _send(replies, files)
+        return
+
+
+class RenderWorker:
+    """Handle on the forked renderer (module docstring); one :meth:`render` per worker."""
+
+    def __init__(self, pid: int, requests: int, replies: int) -> None:
+        self.pid, self._requests, self._replies = pid, requests, replies
+        self._answered = False
+        # messages are written by one thread, so that the caller never waits for a busy child
+        self._outbox: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
+        self._sender = threading.Thread(target=self._send_all, name="lmifb-render-sender", daemon=True)
+        self._sender.start()
+
+    def _send_all(self) -> None:
+        while (blob := self._outbox.get()) is not None:
+            try:
+                _send_pickled(self._requests, blob)
+            except (OSError, pickle.PickleError):
+                return           # the child is gone: render() gets EOF and returns None
+
+    def draw_early(self, group: str, doc: dict[str, Any]) -> None:
+        """Have the worker draw one figure group of ``doc`` (``reports.draw_figure_group``) now; returns at once.
+        ``doc`` is pickled at once, so the caller may go on changing it."""
+        if self._requests >= 0:
+            self._outbox.put(pickle.dumps(("early", group, doc), pickle.HIGHEST_PROTOCOL))
+
+    @classmethod
+    def start(cls) -> RenderWorker | None:
+        """Fork the worker, or None where that is not possible: no ``os.fork``, turned off, or other
+        threads running (a lock one of them holds would stay locked forever in the child)."""
+        if (not hasattr(os, "fork") or os.environ.get("LMIFB_RENDER_WORKER", "1") == "0"
+                or threading.active_count() > 1):
+            return None
+        req_r, req_w = os.pipe()
+        rep_r, rep_w = os.pipe()
+        parent = os.getpid()
+        try:
+            pid = os.fork()
+        except OSError:
+            for fd in (req_r, req_w, rep_r, rep_w):
+                os.close(fd)
+            return None
+        if pid == 0:                                 # the child never returns into the caller
+            code = 0
+            try:
+                os.close(req_w)
+                os.close(rep_r)
+                _serve(req_r, rep_w, parent)
+            except BaseException:  # noqa: BLE001 -- EOF, interrupt, anything: the parent falls back
+                code = 1
+            os._exit(code)
+        os.close(req_r)
+        os.close(rep_w)
+        return cls(pid, req_w, rep_r)
+
+    def render(self, doc: dict[str, Any], html: bool, pdf: bool) -> dict[str, bytes] | None:
+        """``reports.render_reports(doc, html=html, pdf=pdf)`` done by the worker, or None if it failed."""
+        deadline = time.monotonic() + REPLY_TIMEOUT_S
+        try:
+            self._outbox.put(pickle.dumps(("render", doc, html, pdf), pickle.HIGHEST_PROTOCOL))
+            files = _receive(self._replies, lambda: time.monotonic() < deadline)
+            self._answered = isinstance(files, dict)
+        except (OSError, EOFError, pickle.PickleError, struct.error):
+            files = None
+        finally:
+            self.close()
+        return files if isinstance(files, dict) else None
+
+    def close(self) -> None:
+        """Close the pipes and reap the child: one that answered exits by itself; any other (never
+        asked, failed, or silent) is killed, it has nothing to finish and writes no file."""
+        if self._requests < 0:
+            return
+        self._outbox.put(None)
+        self._sender.join(timeout=REPLY_TIMEOUT_S if self._answered else 0.0)
+        for fd in (self._requests, self._replies):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        self._requests = self._replies = -1
+        if not self._answered:
+            with contextlib.suppress(OSError):
+                os.kill(self.pid, signal.SIGKILL)
+        with contextlib.suppress(ChildProcessError, OSError):
+            os.waitpid(self.pid, 0)

@@ -1,0 +1,134 @@
+"""Tests of lmifb.cli._render_worker: the forked renderer gives the in-process bytes, or nothing.
+
+Equation numbers refer to the paper cited in README.md (none are used here). The expectation is
+:func:`reports.render_reports` called in this process on the same document, with the same frozen clocks
+(the child is a fork, so it inherits them).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import os
+import signal
+
+import pytest
+from _cli_helpers import EXAMPLES, run_cli
+
+import reports
+from lmifb.cli import _render_worker
+from lmifb.cli._render_worker import RenderWorker
+from reports.traces import attach_traces
+
+_FIXED = dt.datetime(2026, 1, 2, 3, 4, 5, tzinfo=dt.UTC)
+
+
+class _FrozenDatetime(dt.datetime):
+    @classmethod
+    def now(cls, tz: dt.tzinfo | None = None) -> _FrozenDatetime:  # type: ignore[override]
+        return cls.fromtimestamp(_FIXED.timestamp(), tz)
+
+
+@pytest.fixture
+def frozen_clocks(monkeypatch: pytest.MonkeyPatch) -> None:
+    import fpdf.fpdf
+
+    from reports import _content
+
+    monkeypatch.setattr(fpdf.fpdf, "datetime", _FrozenDatetime)
+    monkeypatch.setattr(_content.datetime, "datetime", _FrozenDatetime)
+
+
+@pytest.fixture(scope="module")
+def document(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """The pendulum position example designed, simulated and certified (no reports written)."""
+    out = tmp_path_factory.mktemp("simulated")
+    outcome = run_cli([EXAMPLES / "pendulum_position.json", "--out", out, "--quiet", "--no-html", "--no-pdf"])
+    assert outcome.code == 0, outcome.err
+    doc = json.loads((out / "results.json").read_text())
+    return attach_traces(doc, out)
+
+
+def _worker() -> RenderWorker:
+    worker = RenderWorker.start()
+    if worker is None:
+        pytest.skip("no os.fork here")
+    return worker
+
+
+def test_worker_gives_the_in_process_bytes(frozen_clocks: None, document: dict) -> None:
+    worker = _worker()
+    files = worker.render(document, True, True)
+    assert files is not None
+    assert files == reports.render_reports(document, html=True, pdf=True)
+    with pytest.raises(ChildProcessError):     # reaped
+        os.waitpid(worker.pid, os.WNOHANG)
+
+
+def test_worker_renders_only_what_is_asked(document: dict) -> None:
+    files = _worker().render(document, False, True)
+    assert files is not None and list(files) == ["report.pdf"]
+
+
+def test_a_failing_rendering_gives_none() -> None:
+    assert _worker().render({"not": "a results document"}, True, True) is None
+
+
+def test_a_dead_worker_gives_none(document: dict) -> None:
+    worker = _worker()
+    os.kill(worker.pid, signal.SIGKILL)
+    assert worker.render(document, True, True) is None
+
+
+def test_a_silent_worker_is_killed_after_the_timeout(monkeypatch: pytest.MonkeyPatch, document: dict) -> None:
+    monkeypatch.setattr(_render_worker, "REPLY_TIMEOUT_S", 0.0)
+    monkeypatch.setattr(_render_worker, "_POLL_S", 0.01)
+    worker = _worker()
+    os.kill(worker.pid, signal.SIGSTOP)         # alive, never answers
+    assert worker.render(document, True, True) is None
+    with pytest.raises(ChildProcessError):
+        os.waitpid(worker.pid, os.WNOHANG)
+
+
+def test_an_unused_worker_is_reaped_on_close() -> None:
+    worker = _worker()
+    worker.close()
+    worker.close()                              # twice is harmless
+    with pytest.raises(ChildProcessError):
+        os.waitpid(worker.pid, os.WNOHANG)
+
+
+def test_the_worker_can_be_turned_off(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("LMIFB_RENDER_WORKER", "0")
+    assert RenderWorker.start() is None
+
+
+def test_no_worker_while_other_threads_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(_render_worker.threading, "active_count", lambda: 2)
+    assert RenderWorker.start() is None
+
+
+def _without(doc: dict, *keys: str) -> dict:
+    return {k: v for k, v in doc.items() if k not in keys}
+
+
+def test_early_groups_are_the_figures_of_the_finished_document(document: dict) -> None:
+    """The pole map drawn before the simulations and the checker ran, and the simulation figures
+    drawn before the checker ran, are pixel for pixel those of the finished document."""
+    from reports import _gallery
+
+    assert document["simulations"] and document["certificate"]
+    early = {"pole_map": _gallery.draw_group(_without(document, "simulations", "certificate"), "pole_map"),
+             "simulations": _gallery.draw_group(_without(document, "certificate"), "simulations")}
+    reused, notes = _gallery.rendered_figures(document, early=early)
+    fresh, fresh_notes = _gallery.rendered_figures(document)
+    assert notes == fresh_notes
+    assert [(f["caption"], f["png"]) for f in reused] == [(f["caption"], f["png"]) for f in fresh]
+
+
+def test_worker_with_early_groups_gives_the_in_process_bytes(frozen_clocks: None, document: dict) -> None:
+    worker = _worker()
+    worker.draw_early("pole_map", _without(document, "simulations", "certificate"))
+    worker.draw_early("simulations", _without(document, "certificate"))
+    worker.draw_early("sigma", document)       # not an early group: ignored, drawn at the end
+    assert worker.render(document, True, True) == reports.render_reports(document, html=True, pdf=True)
