@@ -49,9 +49,42 @@ def check_measurements(data: ResultData) -> list[Check]:
     names, kinds = expected
     got_names = list(data.controller.get("measurements") or [])
     got_kinds = list(data.controller.get("measurement_kind") or [])
-    ok = got_names == names and (not got_kinds or got_kinds == kinds)
+    ok = got_names == names and got_kinds == kinds
     return [Check.from_margin("equivalence.measurements", "equivalence",
                               "the realized controller's measurements are the signals its matrices assume",
                               float("inf") if ok else float("-inf"), 0.0,
                               {"expected": names, "stored": got_names, "expected_kinds": kinds,
                                "stored_kinds": got_kinds})]
+
+
+def check_kinds(data: ResultData) -> list[Check]:
+    """Family ``consistency``: the document's own labels of what its matrices are -- ``controller.kind``
+    and ``controller.nc`` (how lmifb's readers and simulations wire the stored controller) and
+    ``augmented.kind`` -- say the feedback the checker verifies (``design.feedback``). A position
+    controller relabelled ``velocity`` would be read from the velocities: another, possibly unstable,
+    loop, with every matrix unchanged."""
+    expected_nc = 0 if data.feedback == "state" else data.m
+    found: dict[str, object] = {}
+    problems = []
+    if data.controller:
+        found["controller.kind"] = data.controller.get("kind")
+        found["controller.nc"] = data.controller.get("nc")
+        if found["controller.kind"] != data.feedback:
+            problems.append(f"controller.kind is {found['controller.kind']!r}")
+        if type(found["controller.nc"]) is not int or found["controller.nc"] != expected_nc:
+            problems.append(f"controller.nc is {found['controller.nc']!r}, the {data.feedback} "
+                            f"controller has {expected_nc} states")
+    augmented = data.raw.get("augmented")
+    if isinstance(augmented, dict):
+        found["augmented.kind"] = augmented.get("kind")
+        if found["augmented.kind"] != data.feedback:
+            problems.append(f"augmented.kind is {found['augmented.kind']!r}")
+    elif augmented is not None:
+        problems.append("augmented is not an object")
+    evidence: dict[str, object] = {"design.feedback": data.feedback, **found}
+    if problems:
+        evidence["reason"] = "; ".join(problems) + f", but design.feedback is {data.feedback!r}"
+    return [Check.from_margin("consistency.kinds", "consistency",
+                              "the stored controller and augmented system are labelled with the "
+                              "verified feedback", float("-inf") if problems else float("inf"), 0.0,
+                              evidence)]

@@ -186,7 +186,7 @@ def consistency_checks(data: ResultData) -> list[Check]:
     """Family ``consistency`` on the stored document (stored vertices, augmented system, gain)."""
     from . import equivalence, lmi, names
     return (lmi.check_consistency(data) + equivalence.check_gain_blocks(data)
-            + names.check_measurements(data))
+            + names.check_measurements(data) + names.check_kinds(data))
 
 
 def verify_file(path: str | Path, grid_points: int = 2000, exact: bool = True,

@@ -5,8 +5,8 @@ Equation numbers refer to the paper in ``../shared/paper/``. Each base document 
 ``lmifb-verify`` on a shipped example and is certified; each test edits it and asserts that
 ``proofs_check.verify`` does not certify the edit. The falsity of each forged claim is shown here with
 numpy alone (eigenvalues of the stored design loop, or of the loop wired from the stored controller
-matrices), never by asking the checker. ``xfail(strict=True)`` marks a soundness hole: an edit whose
-claim is false and which is still certified.
+matrices), never by asking the checker. The relabelled controller kinds at the end were certified
+until ``consistency.kinds`` (proofs_check/names.py) compared the labels with ``design.feedback``.
 """
 
 from __future__ import annotations
@@ -234,11 +234,8 @@ def test_vacuous_or_malformed_limit_sets_are_refused(suspension, limits):
         verify(forged)
 
 
-# ---------------------------------------------------------------- holes
+# ------------------------------------------- holes found by the red team, closed (consistency.kinds)
 
-@pytest.mark.xfail(strict=True, reason="soundness hole: proofs_check never reads controller.kind; a "
-                   "position controller relabelled 'velocity' is certified, and lmifb.simulation "
-                   "wires it to the velocities (an unstable loop)")
 @pytest.mark.parametrize("kind", ["velocity", "state", "not-a-kind"])
 def test_a_relabelled_controller_kind_is_not_certified(pendulum, kind):
     forged = _edit(pendulum, lambda d: d["controller"].update(kind=kind))
@@ -248,11 +245,29 @@ def test_a_relabelled_controller_kind_is_not_certified(pendulum, kind):
     assert verify(forged).verdict is not Verdict.CERTIFIED
 
 
-@pytest.mark.xfail(strict=True, reason="soundness hole: controller.kind 'position' on a velocity "
-                   "design is certified; read as a position controller it is another loop")
 def test_a_velocity_controller_relabelled_position_is_not_certified(suspension):
     forged = _edit(suspension, lambda d: d["controller"].update(kind="position"))
     # read as a position controller (measuring the two positions), the loop leaves the region
     lam = _wired_poles(forged, [0, 1])
     assert max(x.real.max() for x in lam) > -6.0
     assert verify(forged).verdict is not Verdict.CERTIFIED
+
+
+@pytest.mark.parametrize("edit", [
+    lambda d: d["augmented"].update(kind="velocity"),
+    lambda d: d["controller"].update(nc=0),
+    lambda d: d["controller"].update(nc=1.0),
+    lambda d: d["controller"].pop("kind"),
+    lambda d: d["controller"].update(measurement_kind=[]),
+], ids=["augmented-kind", "nc-zero", "nc-float", "kind-missing", "measurement-kinds-empty"])
+def test_a_relabelled_augmented_system_or_controller_order_is_not_certified(pendulum, edit):
+    """The other labels a reader of the document trusts: augmented.kind, controller.nc (how lmifb
+    reshapes Ac) and the measurement kinds; each must say what design.feedback says."""
+    forged = _edit(pendulum, edit)
+    assert verify(forged).verdict is not Verdict.CERTIFIED
+
+
+def test_the_untouched_documents_keep_their_labels(pendulum, suspension):
+    for doc in (pendulum, suspension):
+        check = next(c for c in verify(doc).checks if c.id == "consistency.kinds")
+        assert check.status.value == "pass", check.evidence

@@ -287,6 +287,7 @@ def test_results_bound_to_the_design():
     doc["plant"]["names"] = {"states": ["x1", "x2"], "inputs": ["u1"], "disturbances": ["w1"],
                              "outputs": ["y1"]}        # lmifb's default names: the design names none
     doc["controller"]["measurements"] = ["x1"]         # position feedback measures d = x1 (E = 0)
+    doc["controller"]["measurement_kind"] = ["position"]
     assert verify(doc, exact=False, design=design).verdict is Verdict.CERTIFIED
     forged = copy.deepcopy(doc)
     forged["plant"]["parametric"] = None
