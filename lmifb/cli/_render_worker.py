@@ -4,11 +4,14 @@ Equation numbers refer to the paper cited in README.md (none are used here). Imp
 Agg backend, fpdf2 and :mod:`reports` costs about half a second of one core, and the design, the
 simulations and proofs_check need none of it. :meth:`RenderWorker.start` forks, before the design
 step imports cvxpy, a child that imports the renderers and waits; :meth:`RenderWorker.render` sends it
-the finished document and receives the files :func:`reports.render_reports` made of it, the same
-function on the same document in a copy of the same interpreter, so the bytes are those an in-process
-rendering gives. Whatever goes wrong on that side (no ``os.fork``, the child died, an exception, a
-reply that does not arrive) makes :meth:`~RenderWorker.render` return None, and the caller renders in
-its own process: the worker only ever saves time. The child's output streams go to ``/dev/null``
+the finished document as it is written (results.json's text and simulations.npz's bytes) and receives
+the files :func:`reports.render_reports` made of it, the same function on the same document in a copy of
+the same interpreter, so the bytes are those an in-process rendering gives. Nothing is pickled: the
+messages are a JSON header and raw byte parts, and the child reads the traces back with
+:func:`reports.traces.attach_traces` (an npz read without pickles). Whatever goes wrong on that side
+(no ``os.fork``, the child died, an exception, a reply that does not arrive) makes
+:meth:`~RenderWorker.render` return None, and the caller renders in its own process: the worker only
+ever saves time. The child's output streams go to ``/dev/null``
 (the in-process fallback shows any error), it ends when the parent closes the pipe or goes away, and
 ``LMIFB_RENDER_WORKER=0`` turns it off.
 """
@@ -16,8 +19,8 @@ its own process: the worker only ever saves time. The child's output streams go 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
-import pickle
 import queue
 import select
 import signal
@@ -32,19 +35,22 @@ _POLL_S = 1.0           # how often a waiting side checks that the other one is 
 REPLY_TIMEOUT_S = 300.0  # a child that has not answered by then is killed (the parent renders itself)
 
 
-def _send(fd: int, payload: Any) -> None:
-    _send_pickled(fd, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
+def _pack(header: dict[str, Any], parts: list[bytes]) -> bytes:
+    """One message: the length of a JSON header, the header (with the lengths of the parts), the parts."""
+    head = json.dumps({**header, "parts": [len(p) for p in parts]}, allow_nan=False).encode()
+    return _HEADER.pack(len(head)) + head + b"".join(parts)
 
 
-def _send_pickled(fd: int, blob: bytes) -> None:
-    view = memoryview(_HEADER.pack(len(blob)) + blob)
+def _send_packed(fd: int, blob: bytes) -> None:
+    view = memoryview(blob)
     while view:
         view = view[os.write(fd, view):]
 
 
-def _receive(fd: int, keep_waiting: Callable[[], bool]) -> Any:
-    """One message from ``fd``; EOFError when the writer closed it, or when ``keep_waiting()``,
-    asked every ``_POLL_S`` seconds without data, says no."""
+def _receive(fd: int, keep_waiting: Callable[[], bool]) -> tuple[dict[str, Any], list[bytes]]:
+    """One message from ``fd`` as ``(header, parts)``; EOFError when the writer closed it, or when
+    ``keep_waiting()``, asked every ``_POLL_S`` seconds without data, says no; ValueError when it is
+    not a message of this module."""
     def exactly(count: int) -> bytes:
         chunks, left = [], count
         while left:
@@ -61,12 +67,38 @@ def _receive(fd: int, keep_waiting: Callable[[], bool]) -> Any:
         return b"".join(chunks)
 
     (size,) = _HEADER.unpack(exactly(_HEADER.size))
-    return pickle.loads(exactly(size))
+    header = json.loads(exactly(size))
+    if not isinstance(header, dict) or not isinstance(header.get("parts"), list):
+        raise ValueError("not a render-worker message")
+    return header, [exactly(int(n)) for n in header["parts"]]
+
+
+def _document_parts(doc: dict[str, Any]) -> list[bytes]:
+    """``doc`` as written: results.json's text without the traces, and simulations.npz (or b"")."""
+    from ._traces import split_traces
+
+    slim, traces = split_traces(doc)
+    return [json.dumps(slim, allow_nan=False).encode(), traces or b""]
+
+
+def _document(parts: list[bytes]) -> dict[str, Any]:
+    """The inverse of :func:`_document_parts` (the traces back in place, checked by their sha256)."""
+    from reports.traces import attach_traces
+
+    doc = json.loads(parts[0])
+    return attach_traces(doc, blob=parts[1]) if parts[1] else doc
+
+
+def as_written(doc: dict[str, Any]) -> dict[str, Any]:
+    """``doc`` as results.json and simulations.npz give it back: what the worker renders, and what the
+    in-process rendering renders too, so that the reports never depend on which of them made them."""
+    return _document(_document_parts(doc))
 
 
 def _serve(requests: int, replies: int, parent: int) -> None:
-    """The child: warm up; draw each early figure group sent (``("early", group, doc)``); render the
-    request ``("render", doc, html, pdf)`` and send the files (or the error's name) back."""
+    """The child: warm up; draw each early figure group sent (``{"op": "early", "group": ...}``);
+    render the request ``{"op": "render", "html": ..., "pdf": ...}`` and send the files (or the
+    error's name) back."""
     devnull = os.open(os.devnull, os.O_RDWR)
     for fd in (1, 2):      # not flushed: what the parent had buffered is the parent's to write
         os.dup2(devnull, fd)
@@ -76,19 +108,24 @@ def _serve(requests: int, replies: int, parent: int) -> None:
 
     early: dict[str, Any] = {}
     while True:
-        message = _receive(requests, lambda: os.getppid() == parent)
-        if message[0] == "early":
+        header, parts = _receive(requests, lambda: os.getppid() == parent)
+        if header.get("op") == "early":
+            group = str(header.get("group"))
             try:
-                early[message[1]] = reports.draw_figure_group(message[2], message[1])
+                early[group] = reports.draw_figure_group(_document(parts), group)
             except Exception:  # noqa: BLE001 -- the final rendering draws the group itself
-                early.pop(message[1], None)
+                early.pop(group, None)
             continue
-        _, doc, html, pdf = message
+        names: list[str] = []
+        blobs: list[bytes] = []
+        error = None
         try:
-            files: Any = reports.render_reports(doc, html=html, pdf=pdf, early=early)
+            files = reports.render_reports(_document(parts), html=bool(header.get("html")),
+                                           pdf=bool(header.get("pdf")), early=early)
+            names, blobs = list(files), list(files.values())
         except Exception as exc:  # noqa: BLE001 -- reported to the parent, which renders in-process
-            files = f"{type(exc).__name__}: {exc}"
-        _send(replies, files)
+            error = f"{type(exc).__name__}: {exc}"
+        _send_packed(replies, _pack({"files": names, "error": error}, blobs))
         return
 
 
@@ -106,15 +143,20 @@ class RenderWorker:
     def _send_all(self) -> None:
         while (blob := self._outbox.get()) is not None:
             try:
-                _send_pickled(self._requests, blob)
-            except (OSError, pickle.PickleError):
+                _send_packed(self._requests, blob)
+            except OSError:
                 return           # the child is gone: render() gets EOF and returns None
 
     def draw_early(self, group: str, doc: dict[str, Any]) -> None:
-        """Have the worker draw one figure group of ``doc`` (``reports.draw_figure_group``) now; returns at once.
-        ``doc`` is pickled at once, so the caller may go on changing it."""
-        if self._requests >= 0:
-            self._outbox.put(pickle.dumps(("early", group, doc), pickle.HIGHEST_PROTOCOL))
+        """Have the worker draw one figure group of ``doc`` (``reports.draw_figure_group``) now; returns
+        at once. ``doc`` is serialized at once, so the caller may go on changing it; a document that
+        JSON cannot carry is not sent (the final rendering draws the group itself)."""
+        if self._requests < 0:
+            return
+        try:
+            self._outbox.put(_pack({"op": "early", "group": group}, _document_parts(doc)))
+        except (TypeError, ValueError):
+            return
 
     @classmethod
     def start(cls) -> RenderWorker | None:
@@ -148,15 +190,19 @@ class RenderWorker:
     def render(self, doc: dict[str, Any], html: bool, pdf: bool) -> dict[str, bytes] | None:
         """``reports.render_reports(doc, html=html, pdf=pdf)`` done by the worker, or None if it failed."""
         deadline = time.monotonic() + REPLY_TIMEOUT_S
+        files = None
         try:
-            self._outbox.put(pickle.dumps(("render", doc, html, pdf), pickle.HIGHEST_PROTOCOL))
-            files = _receive(self._replies, lambda: time.monotonic() < deadline)
-            self._answered = isinstance(files, dict)
-        except (OSError, EOFError, pickle.PickleError, struct.error):
+            self._outbox.put(_pack({"op": "render", "html": html, "pdf": pdf}, _document_parts(doc)))
+            header, blobs = _receive(self._replies, lambda: time.monotonic() < deadline)
+            names = header.get("files")
+            if header.get("error") is None and isinstance(names, list) and len(names) == len(blobs):
+                files = dict(zip((str(n) for n in names), blobs, strict=True))
+                self._answered = True
+        except (OSError, EOFError, TypeError, ValueError, struct.error):
             files = None
         finally:
             self.close()
-        return files if isinstance(files, dict) else None
+        return files
 
     def close(self) -> None:
         """Close the pipes and reap the child: one that answered exits by itself; any other (never
@@ -164,13 +210,13 @@ class RenderWorker:
         if self._requests < 0:
             return
         self._outbox.put(None)
-        self._sender.join(timeout=REPLY_TIMEOUT_S if self._answered else 0.0)
+        if not self._answered:      # first, so that a write blocked on its pipe fails at once
+            with contextlib.suppress(OSError):
+                os.kill(self.pid, signal.SIGKILL)
+        self._sender.join(timeout=REPLY_TIMEOUT_S)     # ends at the None, or at the broken pipe
         for fd in (self._requests, self._replies):
             with contextlib.suppress(OSError):
                 os.close(fd)
         self._requests = self._replies = -1
-        if not self._answered:
-            with contextlib.suppress(OSError):
-                os.kill(self.pid, signal.SIGKILL)
         with contextlib.suppress(ChildProcessError, OSError):
             os.waitpid(self.pid, 0)

@@ -26,7 +26,7 @@ from ._matfile import controller_mat
 from ._outcomes import DeadlineExceeded, Outcome, exit_code, infeasible_message, outcome_of
 from ._outputs import MANIFEST, write_file_atomically, write_output_folder
 from ._progress import Progress
-from ._render_worker import RenderWorker
+from ._render_worker import RenderWorker, as_written
 from ._solvers import unavailable
 from ._traces import TRACES_FILE, split_traces
 
@@ -136,7 +136,7 @@ def render_files(doc: dict[str, Any], html: bool, pdf: bool,
         if rendered is None:
             import reports
 
-            rendered = reports.render_reports(doc, html=html, pdf=pdf)
+            rendered = reports.render_reports(as_written(doc), html=html, pdf=pdf)
         files.update(rendered)
     return files
 

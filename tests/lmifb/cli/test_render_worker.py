@@ -11,6 +11,7 @@ import datetime as dt
 import json
 import os
 import signal
+import threading
 
 import pytest
 from _cli_helpers import EXAMPLES, run_cli
@@ -132,3 +133,36 @@ def test_worker_with_early_groups_gives_the_in_process_bytes(frozen_clocks: None
     worker.draw_early("simulations", _without(document, "certificate"))
     worker.draw_early("sigma", document)       # not an early group: ignored, drawn at the end
     assert worker.render(document, True, True) == reports.render_reports(document, html=True, pdf=True)
+
+
+def test_messages_are_json_and_bytes_never_pickles(document: dict) -> None:
+    """The wire format: a JSON header and raw parts (results.json's text, simulations.npz); the child
+    rebuilds the document exactly as a reader of the output folder would."""
+    parts = _render_worker._document_parts(document)
+    assert json.loads(parts[0])["name"] == document["name"]
+    assert parts[1][:2] == b"PK"                      # simulations.npz, a zip of plain arrays
+    blob = _render_worker._pack({"op": "render", "html": True, "pdf": False}, parts)
+    assert b"pickle" not in blob and not blob[8:9] == b"\x80"   # no pickle protocol header
+    assert _render_worker._document(parts) == _render_worker.as_written(document)
+    r, w = os.pipe()
+    writer = threading.Thread(target=_render_worker._send_packed, args=(w, blob))
+    writer.start()             # the message is larger than a pipe's buffer
+    try:
+        header, got = _render_worker._receive(r, lambda: writer.is_alive())
+    finally:
+        writer.join()
+        os.close(r)
+        os.close(w)
+    assert header["op"] == "render" and got == parts
+
+
+def test_a_garbled_message_is_refused() -> None:
+    r, w = os.pipe()
+    try:
+        head = b'["not", "a", "header"]'
+        os.write(w, _render_worker._HEADER.pack(len(head)) + head)
+        with pytest.raises(ValueError):
+            _render_worker._receive(r, lambda: False)
+    finally:
+        os.close(r)
+        os.close(w)
