@@ -86,7 +86,7 @@ def _paragraph(pdf: Any, text: str, size: float = 9, colour=_INK, style: str = "
     """A wrapped paragraph."""
     pdf.set_font(pdf.sans, style, size)
     pdf.set_text_color(*colour)
-    pdf.multi_cell(0, size * 0.5, pdf.clean(text), new_x="LMARGIN", new_y="NEXT", align="L")
+    _pdf_tables.paragraph_lines(pdf, size * 0.5, pdf.clean(text))
     pdf.ln(1.2)
     pdf.set_text_color(*_INK)
 

@@ -15,51 +15,163 @@ _MONO_PT, _LINE = 7.0, 3.5
 _GAP = 6.0
 
 
+_HEADING_STYLE = ("sans", "B", None, (91, 101, 112), (245, 247, 249))
+_PAD_X, _PAD_Y, _ROW_LINE = 1.2, 0.8, 3.8
+
+
+def wrap_lines(pdf: Any, text: str, width: float) -> list[str]:
+    """``text`` broken into lines no wider than ``width`` mm in the current font: at spaces, at its
+    newlines, and inside a word only when the word alone is wider (what fpdf's ``multi_cell`` does,
+    measured with ``get_string_width`` on whole words instead of character by character)."""
+    measure = _measure(pdf)
+    space = measure(" ")
+    lines: list[str] = []
+    for paragraph in text.split("\n"):
+        line, used = "", 0.0          # widths add up: no kerning, no text shaping in these reports
+        for word in paragraph.split(" "):
+            word_w = measure(word)
+            candidate_w = used + space + word_w if line else word_w
+            if candidate_w <= width or not (line or word):
+                line, used = (f"{line} {word}" if line else word), candidate_w
+                continue
+            if line:
+                lines.append(line)
+            while word_w > width and len(word) > 1:      # a word wider than the column
+                cut = _longest_prefix(measure, word, width)
+                lines.append(word[:cut])
+                word = word[cut:]
+                word_w = measure(word)
+            line, used = word, word_w
+        lines.append(line)
+    return lines
+
+
+def _measure(pdf: Any) -> Any:
+    """``pdf.get_string_width`` in the current font, remembered per document, font and string (fpdf
+    copies its graphics state on every call, about 20 us; a report measures a few thousand words)."""
+    cache = pdf.__dict__.setdefault("_lmifb_widths", {})
+    key = (pdf.font_family, pdf.font_style, pdf.font_size_pt)
+    known = cache.setdefault(key, {})
+
+    def measure(text: str) -> float:
+        width = known.get(text)
+        if width is None:
+            width = known[text] = pdf.get_string_width(text)
+        return width
+
+    return measure
+
+
+def _longest_prefix(measure: Any, word: str, width: float) -> int:
+    """Length of the longest prefix of ``word`` that fits ``width`` (at least one character)."""
+    lo, hi = 1, len(word)
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if measure(word[:mid]) <= width:
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
+
+
+def paragraph_lines(pdf: Any, height: float, text: str, indent: float = 0.0) -> None:
+    """A left-aligned paragraph from the cursor to the right margin, one ``cell`` per wrapped line
+    (the page breaks where a line does not fit); each line after the first starts at ``indent`` mm
+    from the left margin, and the cursor ends at the left margin below the last line."""
+    left = pdf.get_x()
+    for k, line in enumerate(wrap_lines(pdf, text, pdf.w - pdf.r_margin - left - 2 * pdf.c_margin)):
+        if k:
+            pdf.set_x(pdf.l_margin + indent)
+        pdf.cell(0, height, line, new_x="LMARGIN", new_y="NEXT", align="L")
+
+
+def _set_style(pdf: Any, style: tuple) -> None:
+    family, emphasis, size, colour, _ = style
+    pdf.set_font(pdf.sans if family == "sans" else pdf.mono, emphasis, size or 7.5)
+    pdf.set_text_color(*colour)
+
+
+def draw_table(pdf: Any, headings: list[str], rows: list[list[tuple[str, tuple]]],
+               widths: tuple[float, ...], align: tuple[str, ...]) -> None:
+    """A table across the page width (``widths`` relative): a shaded heading row, repeated on every
+    page the table runs onto; rows of wrapped cells, vertically centred, each cell ``(text, style)``
+    with ``style = (family "sans" | "mono", emphasis, size, text colour, fill colour or None)``;
+    thin rules between rows (the draw colour in use). Drawn with ``cell``: a table of a hundred rows
+    costs what its lines cost, not fpdf's line breaking of every character."""
+    scale = pdf.epw / sum(widths)
+    cols = [w * scale for w in widths]
+    x0 = pdf.l_margin
+    heading = [(pdf.clean(h), _HEADING_STYLE) for h in headings]
+    margin, pdf.c_margin = pdf.c_margin, _PAD_X
+    try:
+        _draw_row(pdf, heading, cols, align, x0)
+        for row in rows:
+            lines = _row_lines(pdf, row, cols)
+            height = max(len(ls) for ls in lines) * _ROW_LINE + 2 * _PAD_Y
+            if pdf.get_y() + height > pdf.page_break_trigger:
+                pdf.line(x0, pdf.get_y(), x0 + pdf.epw, pdf.get_y())   # the rule the table ends on
+                pdf.c_margin = margin               # the footer and header of the page as usual
+                pdf.add_page()
+                pdf.c_margin = _PAD_X
+                _draw_row(pdf, heading, cols, align, x0)
+            pdf.line(x0, pdf.get_y(), x0 + pdf.epw, pdf.get_y())
+            _draw_row(pdf, row, cols, align, x0, lines)
+    finally:
+        pdf.c_margin = margin
+        pdf.set_text_color(29, 35, 43)
+    pdf.set_xy(x0, pdf.get_y())
+
+
+def _row_lines(pdf: Any, row: list[tuple[str, tuple]], cols: list[float]) -> list[list[str]]:
+    out = []
+    for (text, style), width in zip(row, cols, strict=True):
+        _set_style(pdf, style)
+        out.append(wrap_lines(pdf, text, width - 2 * _PAD_X))
+    return out
+
+
+def _draw_row(pdf: Any, row: list[tuple[str, tuple]], cols: list[float], align: tuple[str, ...],
+              x0: float, lines: list[list[str]] | None = None) -> None:
+    lines = lines if lines is not None else _row_lines(pdf, row, cols)
+    height = max(len(ls) for ls in lines) * _ROW_LINE + 2 * _PAD_Y
+    top, x = pdf.get_y(), x0
+    for (_, style), width, cell_lines, side in zip(row, cols, lines, align, strict=True):
+        if style[4] is not None:
+            pdf.set_fill_color(*style[4])
+            pdf.rect(x, top, width, height, style="F")
+        _set_style(pdf, style)
+        y = top + (height - len(cell_lines) * _ROW_LINE) / 2
+        for k, line in enumerate(cell_lines):
+            pdf.set_xy(x, y + k * _ROW_LINE)
+            pdf.cell(width, _ROW_LINE, line, align=side[0])
+        x += width
+    pdf.set_xy(x0, top + height)
+
+
 def check_table(pdf: Any, rows: list[dict[str, str]], evidence: bool = False) -> None:
     """Draw checks as a table: id, title (optionally with evidence), status, margin / tolerance,
     and the raw margin and tolerance."""
-    from fpdf.fonts import FontFace
-
-    pdf.set_fill_color(255, 255, 255)  # cells without a style must not inherit a colour
-    pdf.set_font(pdf.sans, size=7.5)
-    heading = FontFace(emphasis="BOLD", color=(91, 101, 112), fill_color=(245, 247, 249))
-    with pdf.table(col_widths=(38, 70, 20, 20, 16, 16),
-                   text_align=("LEFT", "LEFT", "CENTER", "RIGHT", "RIGHT", "RIGHT"),
-                   borders_layout="HORIZONTAL_LINES", line_height=3.8, headings_style=heading,
-                   padding=(0.8, 1.2)) as table:
-        header = table.row()
-        for title in ("id", "check", "status", "margin / tol", "margin", "tol."):
-            header.cell(title)
-        for check in rows:
-            text, fill = STATUS_COLOURS.get(check["status"], STATUS_COLOURS["inconclusive"])
-            row = table.row()
-            row.cell(check["id"], style=FontFace(family=pdf.mono, size_pt=6.8))
-            title = check["title"] + (f"\n{check['evidence']}" if evidence and check["evidence"] else "")
-            row.cell(pdf.clean(title))
-            row.cell(check["status_word"], style=FontFace(emphasis="BOLD", color=text, fill_color=fill))
-            row.cell(pdf.clean(check["ratio"]), style=FontFace(family=pdf.mono, size_pt=6.8))
-            row.cell(pdf.clean(check["margin"]), style=FontFace(family=pdf.mono, size_pt=6.8))
-            row.cell(pdf.clean(check["tolerance"]), style=FontFace(family=pdf.mono, size_pt=6.8))
+    mono = ("mono", "", 6.8, (29, 35, 43), None)
+    plain = ("sans", "", 7.5, (29, 35, 43), None)
+    body = []
+    for check in rows:
+        text, fill = STATUS_COLOURS.get(check["status"], STATUS_COLOURS["inconclusive"])
+        title = check["title"] + (f"\n{check['evidence']}" if evidence and check["evidence"] else "")
+        body.append([(pdf.clean(check["id"]), mono), (pdf.clean(title), plain),
+                     (pdf.clean(check["status_word"]), ("sans", "B", 7.5, text, fill)),
+                     (pdf.clean(check["ratio"]), mono), (pdf.clean(check["margin"]), mono),
+                     (pdf.clean(check["tolerance"]), mono)])
+    draw_table(pdf, ["id", "check", "status", "margin / tol", "margin", "tol."], body,
+               (38, 70, 20, 20, 16, 16), ("LEFT", "LEFT", "CENTER", "RIGHT", "RIGHT", "RIGHT"))
     pdf.ln(1.5)
 
 
 def grid_table(pdf: Any, headings: list[str], rows: list[list[str]], widths: tuple[float, ...],
                align: tuple[str, ...]) -> None:
     """A table with a heading row and wrapped cells (a cell's lines are separated by newlines)."""
-    from fpdf.fonts import FontFace
-
-    pdf.set_fill_color(255, 255, 255)
-    pdf.set_font(pdf.sans, size=7.5)
-    heading = FontFace(emphasis="BOLD", color=(91, 101, 112), fill_color=(245, 247, 249))
-    with pdf.table(col_widths=widths, text_align=align, borders_layout="HORIZONTAL_LINES",
-                   line_height=3.8, headings_style=heading, padding=(0.8, 1.2)) as table:
-        header = table.row()
-        for title in headings:
-            header.cell(pdf.clean(title))
-        for values in rows:
-            row = table.row()
-            for value in values:
-                row.cell(pdf.clean(value))
+    plain = ("sans", "", 7.5, (29, 35, 43), None)
+    draw_table(pdf, headings, [[(pdf.clean(v), plain) for v in values] for values in rows], widths,
+               align)
     pdf.ln(1.5)
 
 
@@ -70,8 +182,7 @@ def key_value_table(pdf: Any, pairs: list[tuple[str, str]], key_width: float = 3
         pdf.set_text_color(91, 101, 112)
         pdf.cell(key_width, 4.6, pdf.clean(key))
         pdf.set_text_color(29, 35, 43)
-        pdf.multi_cell(pdf.epw - key_width, 4.6, pdf.clean(value), new_x="LMARGIN", new_y="NEXT",
-                       align="L")
+        paragraph_lines(pdf, 4.6, pdf.clean(value), indent=key_width)
 
 
 def _column_widths(pdf: Any, table: dict[str, Any]) -> tuple[float, list[float]]:
