@@ -36,6 +36,23 @@ def draw_figure_group(result: dict[str, Any], name: str) -> list[dict[str, Any]]
     return draw_group(result, name)
 
 
+def build_figure_group(result: dict[str, Any], name: str) -> list[tuple[str, Any]]:
+    """The figures of :func:`draw_figure_group` built but not drawn, ``[(caption, figure)]``; draw
+    them with :func:`draw_figures` (all at once, or in parts, e.g. by two processes)."""
+    from reports._gallery import EARLY_GROUPS, _group
+
+    if name not in EARLY_GROUPS:
+        raise ValueError(f"figure group {name!r} cannot be drawn early (early groups: {EARLY_GROUPS})")
+    return _group(result, name)[0]
+
+
+def draw_figures(found: list[tuple[str, Any]]) -> list[dict[str, Any]]:
+    """Draw built figures as :func:`draw_figure_group` does, in order, and close them."""
+    from reports._gallery import _draw
+
+    return _draw(found)
+
+
 def import_renderers() -> None:
     """Import now what :func:`render_reports` would import on first use (matplotlib's Agg backend,
     fpdf2, the figure modules): for a process that renders later and has time now."""
@@ -44,6 +61,15 @@ def import_renderers() -> None:
 
     from reports import _gallery, _pdf, figures, sim_figures  # noqa: F401
 
+    # One small figure drawn and thrown away: the fonts, the text layout and the tick machinery are
+    # set up now rather than by the first figure of the report (style and pixels unaffected).
+    fig, ax = figures.new_figure(2.0, 1.5, (0.5, 0.1, 0.4, 0.1))
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="α ≤ 1")
+    ax.set(xlabel="t [s]", ylabel="x", yscale="log")
+    ax.legend()
+    figures.figure_to_png(fig, dpi=40)
+    figures.close(fig)
 
-__all__ = ["draw_figure_group", "import_renderers", "render_html", "render_pdf", "render_reports",
+
+__all__ = ["build_figure_group", "draw_figure_group", "draw_figures", "import_renderers", "render_html", "render_pdf", "render_reports",
            "render_sweep_html", "structural_floor"]

@@ -77,7 +77,7 @@ def _document_parts(doc: dict[str, Any]) -> list[bytes]:
     """``doc`` as written: results.json's text without the traces, and simulations.npz (or b"")."""
     from ._traces import split_traces
 
-    slim, traces = split_traces(doc)
+    slim, traces = split_traces(doc, compress=False)
     return [json.dumps(slim, allow_nan=False).encode(), traces or b""]
 
 
@@ -93,6 +93,89 @@ def as_written(doc: dict[str, Any]) -> dict[str, Any]:
     """``doc`` as results.json and simulations.npz give it back: what the worker renders, and what the
     in-process rendering renders too, so that the reports never depend on which of them made them."""
     return _document(_document_parts(doc))
+
+
+def _draw_in_two(found: list[tuple[str, Any]]) -> list[dict[str, Any]]:
+    """``reports.draw_figures(found)``, the second half drawn by a fork of this process on the other
+    core (the parent is idle while the last figures are drawn); if that fork fails or its answer is
+    not complete, this process draws those figures too. Same figures, same pixels, same order."""
+    import reports
+
+    half = len(found) // 2
+    if half == 0 or not hasattr(os, "fork"):
+        return reports.draw_figures(found)
+    read, write = os.pipe()
+    try:
+        pid = os.fork()
+    except OSError:
+        os.close(read)
+        os.close(write)
+        return reports.draw_figures(found)
+    if pid == 0:                                    # the helper: draws the second half, sends it
+        code = 0
+        try:
+            os.close(read)
+            _send_packed(write, _pack_figures(reports.draw_figures(found[half:])))
+        except BaseException:  # noqa: BLE001 -- the worker draws them itself
+            code = 1
+        os._exit(code)
+    os.close(write)
+    try:
+        mine = reports.draw_figures(found[:half])
+        try:
+            header, parts = _receive(read, lambda: _alive(pid))
+            theirs = _unpack_figures(header, parts)
+        except (OSError, EOFError, TypeError, ValueError, KeyError, struct.error):
+            theirs = None
+        if theirs is None or len(theirs) != len(found) - half:
+            theirs = reports.draw_figures(found[half:])
+        else:
+            from reports import figures
+
+            for _, fig in found[half:]:       # this process's copies, never drawn
+                figures.close(fig)
+    finally:
+        os.close(read)
+        with contextlib.suppress(ChildProcessError, OSError):
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+    return mine + theirs
+
+
+def _alive(pid: int) -> bool:
+    """Whether the helper ``pid`` has not exited yet (without reaping it)."""
+    try:
+        done, _ = os.waitpid(pid, os.WNOHANG)
+    except ChildProcessError:
+        return False
+    return done == 0
+
+
+def _pack_figures(drawn: list[dict[str, Any]]) -> bytes:
+    """Drawn figures as one message: caption, aspect, width and the image's mode and size in the
+    header, the PNG and the raw RGB pixels as parts."""
+    meta, parts = [], []
+    for d in drawn:
+        image = d["image"]
+        meta.append({"caption": d["caption"], "aspect": d["aspect"], "width_px": d["width_px"],
+                     "mode": image.mode, "size": list(image.size)})
+        parts += [d["png"], image.tobytes()]
+    return _pack({"figures": meta}, parts)
+
+
+def _unpack_figures(header: dict[str, Any], parts: list[bytes]) -> list[dict[str, Any]]:
+    from PIL import Image
+
+    meta = header["figures"]
+    if len(parts) != 2 * len(meta):
+        raise ValueError("figure parts do not match their descriptions")
+    out = []
+    for k, m in enumerate(meta):
+        image = Image.frombytes(str(m["mode"]), (int(m["size"][0]), int(m["size"][1])),
+                                parts[2 * k + 1])
+        out.append({"caption": str(m["caption"]), "png": parts[2 * k], "image": image,
+                    "aspect": float(m["aspect"]), "width_px": int(m["width_px"])})
+    return out
 
 
 def _serve(requests: int, replies: int, parent: int) -> None:
@@ -112,7 +195,7 @@ def _serve(requests: int, replies: int, parent: int) -> None:
         if header.get("op") == "early":
             group = str(header.get("group"))
             try:
-                early[group] = reports.draw_figure_group(_document(parts), group)
+                early[group] = _draw_in_two(reports.build_figure_group(_document(parts), group))
             except Exception:  # noqa: BLE001 -- the final rendering draws the group itself
                 early.pop(group, None)
             continue

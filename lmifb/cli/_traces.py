@@ -22,10 +22,12 @@ TRACE_FIELDS = ("t", "x", "u", "u_command", "xi", "omega", "w", "absolute_positi
                 "design_loop.x", "design_loop.u")
 
 
-def split_traces(doc: dict[str, Any]) -> tuple[dict[str, Any], bytes | None]:
+def split_traces(doc: dict[str, Any], compress: bool = True) -> tuple[dict[str, Any], bytes | None]:
     """``(doc without time series, content of simulations.npz)``; ``(doc, None)`` without simulations.
 
     Fields that are null (``u_command`` without saturation, ``w`` in position mode, ...) stay in the run.
+    ``compress=False`` stores the arrays uncompressed (the same npz format, read back alike; for
+    passing a document to another process, where compressing costs more than it saves).
     """
     runs = doc.get("simulations")
     if not runs:
@@ -40,7 +42,7 @@ def split_traces(doc: dict[str, Any]) -> tuple[dict[str, Any], bytes | None]:
         slim_runs.append(slim)
         keys_of.append(keys)
     buffer = io.BytesIO()
-    save: Any = np.savez_compressed      # numpy's stub types **arrays as its keyword options
+    save: Any = np.savez_compressed if compress else np.savez   # (stubs type **arrays as options)
     save(buffer, **arrays)
     blob = buffer.getvalue()
     digest = hashlib.sha256(blob).hexdigest()

@@ -14,7 +14,8 @@ import reports
 
 def test_all_is_sorted_and_public():
     assert reports.__all__ == sorted(reports.__all__)
-    assert set(reports.__all__) == {"draw_figure_group", "import_renderers", "render_html", "render_pdf",
+    assert set(reports.__all__) == {"build_figure_group", "draw_figure_group", "draw_figures",
+                                    "import_renderers", "render_html", "render_pdf",
                                     "render_reports", "render_sweep_html",
                                     "structural_floor"}
     assert all(callable(getattr(reports, name)) for name in reports.__all__)

@@ -166,3 +166,22 @@ def test_a_garbled_message_is_refused() -> None:
     finally:
         os.close(r)
         os.close(w)
+
+
+def test_a_group_drawn_by_two_processes_is_the_group_drawn_by_one(document: dict) -> None:
+    """The helper's half comes back with the same captions, PNG bytes and pixels, in order."""
+    one = reports.draw_figure_group(document, "simulations")
+    two = _render_worker._draw_in_two(reports.build_figure_group(document, "simulations"))
+    assert len(one) == len(two) >= 2
+    for a, b in zip(one, two, strict=True):
+        assert (a["caption"], a["png"], a["aspect"], a["width_px"]) == (
+            b["caption"], b["png"], b["aspect"], b["width_px"])
+        assert a["image"].tobytes() == b["image"].tobytes() and a["image"].mode == b["image"].mode
+
+
+def test_a_failing_helper_leaves_the_drawing_to_the_worker(document: dict, monkeypatch) -> None:
+    """A helper that dies without answering: the worker draws its half itself (nothing lost)."""
+    monkeypatch.setattr(_render_worker, "_pack_figures", lambda drawn: os._exit(3))
+    one = reports.draw_figure_group(document, "simulations")
+    two = _render_worker._draw_in_two(reports.build_figure_group(document, "simulations"))
+    assert [d["png"] for d in one] == [d["png"] for d in two]
