@@ -51,9 +51,15 @@ def document(tmp_path_factory: pytest.TempPathFactory) -> dict:
 
 
 def _worker() -> RenderWorker:
-    worker = RenderWorker.start()
-    if worker is None:
+    """A worker, also when an earlier test of the session left an idle daemon thread behind (the
+    production check refuses to fork then; these tests fork while that thread sleeps, and
+    ``test_no_worker_while_other_threads_run`` covers the refusal itself)."""
+    if not hasattr(os, "fork"):
         pytest.skip("no os.fork here")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_render_worker.threading, "active_count", lambda: 1)
+        worker = RenderWorker.start()
+    assert worker is not None
     return worker
 
 
