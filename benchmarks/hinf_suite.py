@@ -136,11 +136,16 @@ def baseline_from_git(rev: str) -> Callable[..., Any]:
 
 def certificate_systems(family: str, n: int, seed: int, vertices: int = 4,
                         points: int = 50) -> tuple[list[tuple], list[tuple]]:
-    """A certificate's H-infinity workload: ``vertices`` systems (the family's ``A`` perturbed by 10 %
-    entrywise, the same B, C, D) and ``points`` systems on the simplex of those vertices."""
+    """A certificate's H-infinity workload: ``vertices`` systems ``s_k A - d_k a I`` (the family's
+    ``A`` with its time scale changed by ``s_k`` in [0.8, 1.2] and its damping raised by ``d_k`` in
+    [0, 0.5] times its decay rate ``a``; the same B, C, D), and ``points`` systems on the simplex of
+    those vertices. Every point is stable: a convex combination is again ``s A - d a I``."""
     A, B, C, D = system(family, n, seed)
     rng = np.random.default_rng(seed + 7)
-    verts = [(A * (1 + 0.1 * rng.uniform(-1, 1, A.shape)) * (A != 0), B, C, D) for _ in range(vertices)]
+    decay = -float(np.linalg.eigvals(A).real.max())
+    verts = [(s * A - d * decay * np.eye(n), B, C, D)
+             for s, d in zip(rng.uniform(0.8, 1.2, vertices), rng.uniform(0.0, 0.5, vertices),
+                             strict=True)]
     beta = rng.dirichlet(np.ones(vertices), points)
     grid = [(sum(b * v[0] for b, v in zip(row, verts, strict=True)), B, C, D) for row in beta]
     return verts, grid
