@@ -278,6 +278,17 @@ def check_lmis(data: ResultData) -> list[Check]:
     return lmi_checks(data, X, M)
 
 
+def check_gain_lmis(data: ResultData) -> list[Check]:
+    """Family ``lmi``, ids ``lmi.gain.*``: every LMI once more with ``M' = K X`` (tracked), so that the
+    float layer certifies the gain that is implemented and not only ``M X^-1``, which
+    ``consistency.gain`` ties to K only within 1e-8 of ``||K|| ||X||``. Run when the exact layer (whose
+    ``lmi-exact.gain`` does this exactly) is not; factored certificates already use ``K V V^T``."""
+    if data.X is None or data.M is None or data.X_factor is not None:
+        return []
+    X = tracked_X(data)
+    return lmi_checks(data, X, matmul(Tracked.exact(data.K), X), prefix="lmi.gain")
+
+
 def _relative_gap(check_id: str, title: str, gap: float, scale_: float, threshold: float,
                   evidence: dict) -> Check:
     rel = gap / scale_ if scale_ > 0 else gap

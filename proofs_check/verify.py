@@ -70,6 +70,8 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
     if exact:
         from . import exact as exact_layer
         families.append(("lmi-exact", lambda: exact_layer.check_lmis_exact(data)))
+    else:           # the implemented K, in the float layer (lmi-exact.gain does it exactly)
+        families.append(("lmi", lambda: lmi.check_gain_lmis(data)))
     families += [
         ("poles", lambda: poles.check_poles(data)),
         ("poles-grid", lambda: poles.check_poles_grid(data, grid_points)),
