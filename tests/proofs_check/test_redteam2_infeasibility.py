@@ -93,3 +93,73 @@ def test_certificate_is_genuine_at_a_larger_alpha() -> None:
 def test_certificate_for_decimal_alpha_rounding_up_is_refused() -> None:
     checks = {c.id: c for c in check_infeasibility(_doc(0.1))}
     assert checks["infeasibility.certificate"].status is not Status.PASS
+
+
+# The same rounding with an integer (exact binary64) plant: the radius 9007199254740990.4 rounds DOWN to
+# the integer k = 9007199254740990, the modulus of the uncontrollable mode -k; the disk LMI (15) is
+# infeasible at float(r) = k (boundary) and feasible at the decimal r > k.
+KBIG = 9007199254740990
+R_TEXT = "9007199254740990.4"
+
+
+def _disk_plant() -> tuple[list[list[int]], list[list[int]]]:
+    """Mass 1 actuated (double integrator); mass 2 unactuated, s^2 + (k+1) s + k: modes -1, -k."""
+    A = [[0, 0, 1, 0], [0, 0, 0, 1], [0, 0, 0, 0], [0, -KBIG, 0, -(KBIG + 1)]]
+    B = [[0], [0], [1], [0]]
+    return A, B
+
+
+def _matmul(P, Q):
+    return [[sum((P[i][t] * Q[t][j] for t in range(len(Q))), Fraction(0)) for j in range(len(Q[0]))]
+            for i in range(len(P))]
+
+
+def _transpose(P):
+    return [list(r) for r in zip(*P, strict=True)]
+
+
+def test_disk_problem_is_feasible_at_the_decimal_radius() -> None:
+    """Independent: K = [2 0 3 0] puts mass 1 at -1, -2; with X = T T^T (T the rational eigenvectors of
+    A - B K) the disk LMI (15) at r = 9007199254740990.4 is r^2 X - A_cl X A_cl^T > 0 (Schur), true."""
+    A, B = _disk_plant()
+    K = [2, 0, 3, 0]
+    Acl = [[Fraction(A[i][j] - B[i][0] * K[j]) for j in range(4)] for i in range(4)]
+    # eigenvectors (columns): mass 1 modes -1, -2 on (d1, v1); mass 2 modes -1, -k on (d2, v2)
+    T = [[1, 1, 0, 0], [0, 0, 1, 1], [-1, -2, 0, 0], [0, 0, -1, -KBIG]]
+    T = [[Fraction(x) for x in row] for row in T]
+    X = _matmul(T, _transpose(T))
+    r = Fraction(R_TEXT)
+    lhs = [[r * r * X[i][j] - v for j, v in enumerate(row)] for i, row in enumerate(_matmul(_matmul(Acl, X),
+                                                                                        _transpose(Acl)))]
+    assert _leading_minors_negative_definite([[-x for x in row] for row in lhs])     # r^2 X - A X A^T > 0
+    assert _leading_minors_negative_definite([[-x for x in row] for row in X])       # X > 0
+    assert Fraction(float(R_TEXT)) == KBIG < r                                        # rounds down to k
+
+
+def _disk_doc(radius: float) -> dict:
+    A, B = _disk_plant()
+    w = np.array([0.0, 1.0, 0.0, 1.0])        # left eigenvector of -k: w^T A = -k w^T
+    W = np.outer(w, w)
+    Z = np.block([[W, -W], [-W, W]])           # Y = Z12^T = -W: G_X = 2(k - r) W = 0 at r = k
+    cert = {"families": ["radius"], "vertices": [1], "Z0": np.zeros((4, 4)).tolist(),
+            "blocks": [{"family": "radius", "vertex": 1, "Z": Z.tolist()}]}
+    return {"schema": SCHEMA, "feedback": "state", "objective": "feasible",
+            "region": {"alpha": None, "radius": radius, "theta_deg": None},
+            "plant": {"vertices": [{"A": A, "B": B}]}, "certificate": cert}
+
+
+def test_disk_certificate_is_genuine_at_a_smaller_radius() -> None:
+    """Control: at r = k / 2 (infeasible in exact arithmetic too) the certificate is proved."""
+    checks = {c.id: c for c in check_infeasibility(_disk_doc(KBIG / 2))}
+    assert checks["infeasibility.certificate"].status is Status.PASS
+
+
+@pytest.mark.xfail(strict=True, reason="soundness hole: infeasibility._parameters reads radius as "
+                   "Fraction(float(radius)); 9007199254740990.4 rounds DOWN to the mode's modulus, so a "
+                   "certificate of the smaller disk is accepted for the larger one, which is feasible, on "
+                   "a plant with exact integer corners")
+def test_disk_certificate_for_decimal_radius_rounding_down_is_refused() -> None:
+    import json
+    doc = json.loads(json.dumps(_disk_doc(0.0)).replace('"radius": 0.0', '"radius": ' + R_TEXT))
+    checks = {c.id: c for c in check_infeasibility(doc)}
+    assert checks["infeasibility.certificate"].status is not Status.PASS
