@@ -128,9 +128,12 @@ class Lifter:
                                f"1/({ast.unparse(node.right)})", reciprocal=True)
             return self._product(node, left, recip)
         if isinstance(node.right, ast.Constant) and names_used(node.left) & set(self.interval_names):
-            if _literal(node.right) == 1.0:
+            # only an integer literal is exact: 1.0000000000000001 is binary64 1.0 but names another
+            # exponent (docs/proofs.md), so a float exponent is enclosed as the decimal it spells
+            exact = type(node.right.value) is int
+            if exact and _literal(node.right) == 1.0:
                 return self._walk(node.left)
-            if _literal(node.right) == 0.0:
+            if exact and _literal(node.right) == 0.0:
                 return ("const", Interval.point(1.0)), {}
         return self._lift(node, ast.dump(node), ast.unparse(node))
 

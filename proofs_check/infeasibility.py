@@ -85,13 +85,28 @@ def _allowed_families(doc: dict[str, Any]) -> set[str]:
     return out
 
 
+def _exact_or(value: Any, toward: float) -> Fraction:
+    """``value`` exactly if it is an integer, else the next binary64 number ``toward`` +-inf from it
+    (beyond every real the decimal text of ``value`` can name)."""
+    if type(value) is int:
+        return Fraction(value)
+    x = float(value)
+    if not math.isfinite(x):
+        raise _Malformed(f"region parameter {value!r} is not finite")
+    return Fraction(math.nextafter(x, toward))
+
+
 def _parameters(doc: dict[str, Any]) -> dict[str, Fraction]:
     region = doc.get("region") or {}
     out = {}
+    # A decimal alpha or radius is within half an ulp of its binary64 value, on either side. A larger
+    # alpha and a smaller radius are harder, so infeasibility is proved at the binary64 neighbour
+    # below the decimal alpha and above the decimal radius (an integer is exact): float(0.1) rounds up,
+    # and a certificate for it says nothing of the decimal 0.1.
     if region.get("alpha") is not None:
-        out["alpha"] = Fraction(float(region["alpha"]))
+        out["alpha"] = _exact_or(region["alpha"], -math.inf)
     if region.get("radius") is not None:
-        out["radius"] = Fraction(float(region["radius"]))
+        out["radius"] = _exact_or(region["radius"], math.inf)
         if out["radius"] <= 0:
             raise _Malformed("radius must be positive")
     if region.get("theta_deg") is not None:

@@ -148,8 +148,9 @@ def _box_env(params: dict[str, tuple[float, float]]) -> dict[str, Interval]:
     numbers are decimal text; the real they name is within half an ulp of the binary64 value)."""
     env = {}
     for name, (lo, hi) in params.items():
-        env[name] = Interval.decimal(lo) if lo == hi else Interval(
-            Interval.decimal(lo).lo, Interval.decimal(hi).hi)
+        # the hull of both bounds, also when they are equal as numbers: an exact integer 1 and the
+        # decimal 1.0000000000000001 (binary64 1.0) are not the same bound
+        env[name] = Interval(Interval.decimal(lo).lo, Interval.decimal(hi).hi)
     return env
 
 

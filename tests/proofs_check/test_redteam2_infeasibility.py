@@ -12,7 +12,6 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
-import pytest
 
 from proofs_check import Status, check_infeasibility
 from proofs_check.infeasibility import SCHEMA
@@ -87,9 +86,6 @@ def test_certificate_is_genuine_at_a_larger_alpha() -> None:
     assert checks["infeasibility.certificate"].status is Status.PASS
 
 
-@pytest.mark.xfail(strict=True, reason="soundness hole: infeasibility._parameters reads alpha as "
-                   "Fraction(float(alpha)); the decimal 0.1 rounds UP, so a certificate of the harder "
-                   "problem alpha = float(0.1) is accepted for alpha = 0.1, which is feasible")
 def test_certificate_for_decimal_alpha_rounding_up_is_refused() -> None:
     checks = {c.id: c for c in check_infeasibility(_doc(0.1))}
     assert checks["infeasibility.certificate"].status is not Status.PASS
@@ -154,10 +150,6 @@ def test_disk_certificate_is_genuine_at_a_smaller_radius() -> None:
     assert checks["infeasibility.certificate"].status is Status.PASS
 
 
-@pytest.mark.xfail(strict=True, reason="soundness hole: infeasibility._parameters reads radius as "
-                   "Fraction(float(radius)); 9007199254740990.4 rounds DOWN to the mode's modulus, so a "
-                   "certificate of the smaller disk is accepted for the larger one, which is feasible, on "
-                   "a plant with exact integer corners")
 def test_disk_certificate_for_decimal_radius_rounding_down_is_refused() -> None:
     import json
     doc = json.loads(json.dumps(_disk_doc(0.0)).replace('"radius": 0.0', '"radius": ' + R_TEXT))

@@ -71,9 +71,6 @@ def test_float_lower_bound_is_refused(tmp_path: Path) -> None:
     assert "NOT-CERTIFIED" in out["stdout"] or "INCONCLUSIVE" in out["stdout"].upper()
 
 
-@pytest.mark.xfail(strict=True, reason="soundness hole: scope._box_env reads {min: 1, max: "
-                   "1.0000000000000001} as the exact point 1 (hi == lo after binary64 rounding, and the "
-                   "integer lo is exact), dropping the interval; a plant of the stated box is unstable")
 def test_integer_lower_bound_with_decimal_upper_bound(tmp_path: Path) -> None:
     rc, out = _run(tmp_path, K_SPEC)
     results = out["results"]
@@ -110,10 +107,6 @@ def _a21_exponent(m: str, scale: int) -> Fraction:
         return Fraction(str(mpmath.nstr(value, 40)))
 
 
-@pytest.mark.xfail(strict=True, reason="soundness hole: _lifting.Lifter._binary takes the literal "
-                   "exponent 1.0000000000000001 as exactly 1 (float(literal) == 1.0), so m**1.0000000000000001"
-                   " - m is 0 to the checker, while the decimal the design spells is not; a plant of the box "
-                   "is unstable")
 def test_exponent_literal_that_rounds_to_one(tmp_path: Path) -> None:
     rc, out = _run_design(tmp_path, "-g/l + 1e21*(m - m**1.0000000000000001)")
     results = out["results"]
