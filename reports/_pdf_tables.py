@@ -105,17 +105,25 @@ def draw_table(pdf: Any, headings: list[str], rows: list[list[tuple[str, tuple]]
     margin, pdf.c_margin = pdf.c_margin, _PAD_X
     try:
         _draw_row(pdf, heading, cols, align, x0)
+        head_h = _ROW_LINE + 2 * _PAD_Y
+        # a row taller than a fresh page (after its heading) is drawn in slices of this many lines
+        per_page = max(1, int((pdf.page_break_trigger - pdf.t_margin - head_h - 2 * _PAD_Y)
+                              // _ROW_LINE))
         for row in rows:
             lines = _row_lines(pdf, row, cols)
-            height = max(len(ls) for ls in lines) * _ROW_LINE + 2 * _PAD_Y
-            if pdf.get_y() + height > pdf.page_break_trigger:
-                pdf.line(x0, pdf.get_y(), x0 + pdf.epw, pdf.get_y())   # the rule the table ends on
-                pdf.c_margin = margin               # the footer and header of the page as usual
-                pdf.add_page()
-                pdf.c_margin = _PAD_X
-                _draw_row(pdf, heading, cols, align, x0)
-            pdf.line(x0, pdf.get_y(), x0 + pdf.epw, pdf.get_y())
-            _draw_row(pdf, row, cols, align, x0, lines)
+            tallest = max(len(ls) for ls in lines)
+            for start in range(0, tallest, per_page):
+                part = [ls[start:start + per_page] for ls in lines]
+                height = max(len(ls) for ls in part) * _ROW_LINE + 2 * _PAD_Y
+                if pdf.get_y() + height > pdf.page_break_trigger:
+                    pdf.line(x0, pdf.get_y(), x0 + pdf.epw, pdf.get_y())   # the table's last rule
+                    pdf.c_margin = margin               # the footer and header of the page as usual
+                    pdf.add_page()
+                    pdf.c_margin = _PAD_X
+                    _draw_row(pdf, heading, cols, align, x0)
+                if start == 0:
+                    pdf.line(x0, pdf.get_y(), x0 + pdf.epw, pdf.get_y())
+                _draw_row(pdf, row, cols, align, x0, [ls or [""] for ls in part])
     finally:
         pdf.c_margin = margin
         pdf.set_text_color(29, 35, 43)

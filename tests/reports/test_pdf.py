@@ -94,3 +94,21 @@ def test_a_long_table_repeats_its_heading_on_the_next_page():
     assert text.lstrip().startswith("name")
     rows = [int(t.split()[1]) for t in text.splitlines() if t.startswith("row ")]
     assert rows == sorted(rows) and rows[0] > 0
+
+
+def test_a_row_taller_than_a_page_is_drawn_in_slices():
+    """A check whose evidence runs longer than a page: its lines continue on the next pages (under a
+    repeated heading), every line once and in order, none below the bottom margin."""
+    from reports._pdf_tables import grid_table
+
+    pdf = _pdf_with_fonts(fresh=True)
+    long_cell = "\n".join(f"line {i}" for i in range(160))
+    grid_table(pdf, ["name", "evidence"], [["first", "short"], ["tall", long_cell], ["last", "x"]],
+               (30, 150), ("LEFT", "LEFT"))
+    assert pdf.get_y() <= pdf.page_break_trigger
+    pages = pypdf.PdfReader(io.BytesIO(bytes(pdf.output()))).pages
+    assert len(pages) >= 3
+    found = [int(t.split()[1]) for p in pages for t in p.extract_text().splitlines()
+             if t.startswith("line ")]
+    assert found == list(range(160))
+    assert all(p.extract_text().lstrip().startswith("name") for p in pages[1:])
