@@ -39,11 +39,9 @@ def draw_figure_group(result: dict[str, Any], name: str) -> list[dict[str, Any]]
 def build_figure_group(result: dict[str, Any], name: str) -> list[tuple[str, Any]]:
     """The figures of :func:`draw_figure_group` built but not drawn, ``[(caption, figure)]``; draw
     them with :func:`draw_figures` (all at once, or in parts, e.g. by two processes)."""
-    from reports._gallery import EARLY_GROUPS, _group
+    from reports._gallery import build_group
 
-    if name not in EARLY_GROUPS:
-        raise ValueError(f"figure group {name!r} cannot be drawn early (early groups: {EARLY_GROUPS})")
-    return _group(result, name)[0]
+    return build_group(result, name)
 
 
 def draw_figures(found: list[tuple[str, Any]]) -> list[dict[str, Any]]:

@@ -100,11 +100,16 @@ def _draw(found: list[tuple[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def draw_group(result: dict[str, Any], name: str) -> list[dict[str, Any]]:
-    """The drawn figures of one of :data:`EARLY_GROUPS`, for :func:`rendered_figures` ``early``."""
+def build_group(result: dict[str, Any], name: str) -> list[tuple[str, Any]]:
+    """The figures of one of :data:`EARLY_GROUPS`, built but not drawn."""
     if name not in EARLY_GROUPS:
         raise ValueError(f"figure group {name!r} cannot be drawn early (early groups: {EARLY_GROUPS})")
-    return _draw(_group(result, name)[0])
+    return _group(result, name)[0]
+
+
+def draw_group(result: dict[str, Any], name: str) -> list[dict[str, Any]]:
+    """The drawn figures of one of :data:`EARLY_GROUPS`, for :func:`rendered_figures` ``early``."""
+    return _draw(build_group(result, name))
 
 
 def rendered_figures(result: dict[str, Any], svg: bool = False, png: bool = True,

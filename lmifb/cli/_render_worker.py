@@ -11,9 +11,9 @@ messages are a JSON header and raw byte parts, and the child reads the traces ba
 :func:`reports.traces.attach_traces` (an npz read without pickles). Whatever goes wrong on that side
 (no ``os.fork``, the child died, an exception, a reply that does not arrive) makes
 :meth:`~RenderWorker.render` return None, and the caller renders in its own process: the worker only
-ever saves time. The child's output streams go to ``/dev/null``
-(the in-process fallback shows any error), it ends when the parent closes the pipe or goes away, and
-``LMIFB_RENDER_WORKER=0`` turns it off.
+ever saves time. The child's output streams go to ``/dev/null`` (the in-process fallback shows any
+error), it ends when the parent closes the pipe or goes away, and ``LMIFB_RENDER_WORKER=0`` turns it
+off.
 """
 
 from __future__ import annotations
@@ -122,8 +122,11 @@ def _draw_in_two(found: list[tuple[str, Any]]) -> list[dict[str, Any]]:
     os.close(write)
     try:
         mine = reports.draw_figures(found[:half])
+        # the helper's exit closes its end of the pipe (EOF); the deadline only bounds a helper that
+        # hangs. It is not reaped before the end, so the kill below can never reach a reused pid.
+        deadline = time.monotonic() + REPLY_TIMEOUT_S
         try:
-            header, parts = _receive(read, lambda: _alive(pid))
+            header, parts = _receive(read, lambda: time.monotonic() < deadline)
             theirs = _unpack_figures(header, parts)
         except (OSError, EOFError, TypeError, ValueError, KeyError, struct.error):
             theirs = None
@@ -140,15 +143,6 @@ def _draw_in_two(found: list[tuple[str, Any]]) -> list[dict[str, Any]]:
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
     return mine + theirs
-
-
-def _alive(pid: int) -> bool:
-    """Whether the helper ``pid`` has not exited yet (without reaping it)."""
-    try:
-        done, _ = os.waitpid(pid, os.WNOHANG)
-    except ChildProcessError:
-        return False
-    return done == 0
 
 
 def _pack_figures(drawn: list[dict[str, Any]]) -> bytes:
