@@ -9,8 +9,8 @@ Both samplers always contain interior points and do not collapse as the dimensio
 * :func:`simplex_grid` -- the centroid, the vertices, a lattice on the edges (at most a third of the
   budget) and Dirichlet(1) interior points (at least a third of the budget);
 * :func:`box_samples` -- the centre, the corners (all of them up to a quarter of the budget, a random
-  subset beyond), ``L`` points on each one-parameter line through the centre, and a scrambled Sobol
-  sequence filling the rest (at least half of the budget).
+  subset beyond), ``L`` points on each one-parameter line through the centre, and a scrambled Halton
+  sequence filling the rest (at least half of the budget; :func:`scrambled_halton`).
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def box_samples(bounds: dict[str, tuple[float, float]], budget: int, line_points
             line = np.full((line_points, phi), 0.5)
             line[:, k] = t
             unit.append(line)
-        unit.append(_sobol(phi, max(budget - sum(len(u) for u in unit), budget // 2), seed))
+        unit.append(scrambled_halton(phi, max(budget - sum(len(u) for u in unit), budget // 2), seed))
     pts = np.vstack(unit) if phi else np.zeros((1, 0))
     values = {name: lo[i] + (hi[i] - lo[i]) * pts[:, i] for i, name in enumerate(names)}
     for name, (a, _) in bounds.items():
@@ -75,11 +75,41 @@ def _corners(phi: int, cap: int, seed: int) -> np.ndarray:
     return rng.integers(0, 2, size=(cap, phi)).astype(float)
 
 
-def _sobol(phi: int, count: int, seed: int) -> np.ndarray:
-    from scipy.stats import qmc
+def _primes(k: int) -> list[int]:
+    """The first ``k`` primes."""
+    out: list[int] = []
+    p = 2
+    while len(out) < k:
+        if all(p % q for q in out if q * q <= p):
+            out.append(p)
+        p += 1
+    return out
 
-    m = max(int(np.ceil(np.log2(max(count, 2)))), 1)
-    return qmc.Sobol(d=phi, scramble=True, seed=seed).random_base2(m)[:count]
+
+def scrambled_halton(phi: int, count: int, seed: int = 0) -> np.ndarray:
+    r"""``count`` points of the unit cube :math:`[0, 1)^\phi`: the Halton sequence (coordinate ``d`` is
+    the radical inverse of the index in the ``d``-th prime base ``b``) with positional digit scrambling
+    (Matousek, "On the L2-discrepancy for anchored boxes", J. Complexity 14 (1998)): digit ``j`` of
+    coordinate ``d`` goes through its own random permutation of ``{0, ..., b - 1}``, for as many digits
+    as a double resolves. A permutation of each digit keeps the sequence's stratification: the first
+    ``b^k`` points have exactly one coordinate ``d`` in each interval ``[i / b^k, (i + 1) / b^k)``;
+    the random permutations break the correlation of the plain sequence's large bases.
+
+    Indices start at 1 (index 0 is the all-zero digit string, the same point for every dimension).
+    Deterministic for a given ``seed``; numpy only (``scipy.stats.qmc`` costs ~0.35 s to import)."""
+    rng = np.random.default_rng(seed)
+    idx = np.arange(1, count + 1)
+    out = np.empty((count, phi))
+    for d, b in enumerate(_primes(phi)):
+        digits = int(np.ceil(53 / np.log2(b)))
+        perms = np.argsort(rng.random((digits, b)), axis=1)     # one permutation per digit position
+        x, rest, scale = np.zeros(count), idx.copy(), 1.0 / b
+        for j in range(digits):
+            x += perms[j][rest % b] * scale
+            rest //= b
+            scale /= b
+        out[:, d] = np.minimum(x, np.nextafter(1.0, 0.0))
+    return out
 
 
-__all__ = ["box_samples", "simplex_grid"]
+__all__ = ["box_samples", "scrambled_halton", "simplex_grid"]

@@ -14,11 +14,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from ._commands import main, verify_main
+from ._commands import main, main_entry, verify_entry, verify_main
 from ._outcomes import EXIT_CODE, Outcome, exit_code, outcome_of
 
-__all__ = ["EXIT_CODE", "Outcome", "check_design", "exit_code", "is_design_file", "main", "outcome_of",
-           "verify_main"]
+__all__ = ["EXIT_CODE", "Outcome", "check_design", "exit_code", "is_design_file", "main", "main_entry",
+           "outcome_of", "verify_entry", "verify_main"]
 
 
 def __getattr__(name: str) -> Any:

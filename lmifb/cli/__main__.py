@@ -1,7 +1,5 @@
 """``python -m lmifb.cli``: the same as the ``lmifb`` command."""
 
-import sys
+from lmifb.cli import main_entry
 
-from lmifb.cli import main
-
-sys.exit(main())
+main_entry()

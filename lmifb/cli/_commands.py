@@ -8,6 +8,8 @@ the table of :mod:`lmifb.cli._outcomes`.
 from __future__ import annotations
 
 import argparse
+import atexit
+import gc
 import json
 import os
 import signal
@@ -148,6 +150,57 @@ def main(argv: list[str] | None = None) -> int:
                "simulate": _run.run_simulate, "analyze": _analyze.run_analyze,
                "sweep": _sweep.run_sweep}[args.command]
     return _guarded(handler, args)
+
+
+#: Collection thresholds of the console scripts' processes (Python's defaults are 700, 10, 10). One run
+#: holds a large, long-lived heap -- cvxpy, scipy and matplotlib, and simulation traces of 10^5-10^6
+#: numbers in lists -- that the default thresholds traverse again and again: 0.4-0.5 s of a verify run
+#: (hundreds of young and four full collections, measured). With these, a few young collections and
+#: no full one in a verify run (0.15-0.2 s), while a long sweep still collects its cycles: the oldest
+#: generation is examined every 50_000 * 20 * 10 = 10^7 net allocations.
+CLI_GC_THRESHOLDS = (50_000, 20, 10)
+
+
+def verify_entry() -> None:
+    """The ``lmifb-verify`` console script: :func:`verify_main` under :data:`CLI_GC_THRESHOLDS`, then
+    :func:`exit_now`."""
+    gc.set_threshold(*CLI_GC_THRESHOLDS)
+    exit_now(verify_main())
+
+
+def main_entry() -> None:
+    """The ``lmifb`` console script: :func:`main` under :data:`CLI_GC_THRESHOLDS`, then
+    :func:`exit_now`."""
+    gc.set_threshold(*CLI_GC_THRESHOLDS)
+    exit_now(main())
+
+
+def exit_now(code: int) -> None:
+    """End the process with ``code`` once the command's work is done: stdout and stderr flushed, the
+    ``atexit`` handlers run (logging, multiprocessing, dask, coverage), then ``os._exit`` -- without
+    the interpreter's teardown of every imported module, which after cvxpy, scipy and matplotlib
+    takes about half a second and writes nothing. Every output file is closed by then (the writer
+    renames complete files into place). With another thread still alive (a dask cluster's), the
+    normal exit runs instead, so that the interpreter joins it."""
+    import threading
+
+    if threading.active_count() > 1:
+        sys.exit(code)
+    try:
+        sys.stdout.flush()
+    except (BrokenPipeError, ValueError):      # the reader went away: as _pipe_closed does
+        code = _pipe_closed() if code == 0 else code
+    try:
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):     # what an exit handler printed
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
 
 
 def _guarded(handler: Callable[[Any], int], args: argparse.Namespace) -> int:

@@ -28,11 +28,12 @@ disturbance is given as ``w`` itself, nothing is shifted and ``omega = integral 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import ODEintWarning, odeint
 
 from lmifb.errors import SolverError
 from lmifb.spec import Feedback
@@ -40,6 +41,7 @@ from lmifb.spec import Feedback
 RTOL = 1e-9
 ATOL = 1e-12
 METHOD = "LSODA"
+_MAX_STEPS = 10**7      # steps per segment; solve_ivp has no cap, odeint's default is 500
 
 Vector = np.ndarray
 SignalFn = Callable[[object], np.ndarray]
@@ -96,6 +98,7 @@ class Segment:
     b: float
     signal: SignalFn
     constant: np.ndarray | None = None
+    waveform: tuple[np.ndarray, Callable[[float], float]] | None = None   # Signal.waveform
 
 
 @dataclass(frozen=True)
@@ -243,27 +246,46 @@ def _propagate_constant(F: np.ndarray, g: np.ndarray, y: np.ndarray, a: float, t
     return out
 
 
+def _odeint_samples(rhs, linear, y: np.ndarray, seg: Segment, times: np.ndarray):
+    """``odeint`` on one segment from ``times[0] = seg.a``: ``(samples (T x dim), info)``."""
+    if linear is not None:
+        F, G = linear
+        if seg.waveform is not None:        # G s(t) = (G amplitude) wave(t)
+            g, wave = G @ seg.waveform[0], seg.waveform[1]
+
+            def fun(t: float, state: np.ndarray) -> np.ndarray:
+                return F @ state + g * wave(t)
+        else:
+            signal = seg.signal
+
+            def fun(t: float, state: np.ndarray) -> np.ndarray:
+                return F @ state + G @ signal(t)
+
+        return odeint(fun, y, times, Dfun=lambda t, state: F, tfirst=True, rtol=RTOL, atol=ATOL,
+                      mxstep=_MAX_STEPS, full_output=True)
+    return odeint(lambda t, state, s=seg.signal: rhs(t, state, s), y, times, tfirst=True,
+                  rtol=RTOL, atol=ATOL, mxstep=_MAX_STEPS, full_output=True)
+
+
 def _segment_samples(rhs, linear, y: np.ndarray, seg: Segment, t_eval: np.ndarray) -> np.ndarray:
     """``y`` at ``t_eval`` (the last one is ``seg.b``) on one segment: exactly for a linear loop and a
-    constant disturbance, else by ``solve_ivp`` (with the Jacobian ``F`` for a linear loop)."""
+    constant disturbance, else by LSODA (with the Jacobian ``F`` for a linear loop).
+
+    LSODA runs through ``odeint``: ODEPACK's own driver integrates the whole segment and interpolates
+    at ``t_eval`` with its Nordsieck history, calling back only for the right-hand side (``solve_ivp``'s
+    LSODA is the same code driven one step at a time from Python, several times the cost)."""
     if linear is not None and seg.constant is not None:
         F, G = linear
         return _propagate_constant(F, G @ seg.constant, y, seg.a, t_eval)
-    if linear is not None:
-        F, G = linear
-
-        def fun(t: float, state: np.ndarray, s: SignalFn = seg.signal) -> np.ndarray:
-            return F @ state + G @ s(t)
-
-        sol = solve_ivp(fun, (seg.a, seg.b), y, method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL,
-                        jac=lambda t, state: F)
-    else:
-        sol = solve_ivp(lambda t, state, s=seg.signal: rhs(t, state, s), (seg.a, seg.b), y,
-                        method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL)
-    if not sol.success:
-        raise SolverError(f"ODE integration failed on [{seg.a:g}, {seg.b:g}] s: {sol.message}",
+    times = np.concatenate([[seg.a], t_eval])
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # a failure is raised below with ODEPACK's message; its warning would only repeat it
+        warnings.simplefilter("ignore", ODEintWarning)
+        out, info = _odeint_samples(rhs, linear, y, seg, times)
+    if info["message"] != "Integration successful." or not np.all(np.isfinite(out)):
+        raise SolverError(f"ODE integration failed on [{seg.a:g}, {seg.b:g}] s: {info['message']}",
                           status="ode-failed")
-    return sol.y
+    return out[1:].T
 
 
 def integrate(rhs, y0: np.ndarray, segments: list[Segment], grid: np.ndarray,

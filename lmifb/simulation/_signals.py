@@ -85,28 +85,41 @@ class Signal:
 
         return segment_value
 
-    def _smooth(self) -> Callable[[Any], np.ndarray]:
-        """:meth:`value` with a scalar fast path (an ODE solver asks for one time at a time, tens of
-        thousands of times per run); arrays of times go through :meth:`value` itself."""
+    def waveform(self) -> tuple[np.ndarray, Callable[[float], float]] | None:
+        """``(amplitude, s)`` with ``value(t) = amplitude * s(t)`` for one time ``t``, ``s`` a plain
+        float function (sine and chirp; None for the others): a linear loop's right-hand side then
+        needs one product with ``G @ amplitude``, formed once."""
         if self.kind not in ("sine", "chirp"):
-            return self.value
-        amplitude, value = _vector(self.spec["amplitude"], self.p), self.value
+            return None
+        amplitude = _vector(self.spec["amplitude"], self.p)
+        sin = math.sin
         if self.kind == "sine":
             omega = 2.0 * math.pi * float(self.spec["frequency"])
 
-            def phase(t: float) -> float:
-                return omega * t
+            def wave(t: float) -> float:
+                return sin(omega * t)
         else:
             f0, f1, span = (float(self.spec[k]) for k in ("f0", "f1", "duration"))
+            two_pi = 2.0 * math.pi
 
-            def phase(t: float) -> float:     # as _chirp_phase, for one time
-                inside = min(t, span)
-                return 2.0 * math.pi * (f0 * inside + 0.5 * (f1 - f0) * inside * inside / span
-                                        + f1 * max(t - span, 0.0))
+            def wave(t: float) -> float:     # as _chirp_phase, for one time
+                inside = t if t < span else span
+                late = t - span if t > span else 0.0
+                return sin(two_pi * (f0 * inside + 0.5 * (f1 - f0) * inside * inside / span + f1 * late))
+        return amplitude, wave
+
+    def _smooth(self) -> Callable[[Any], np.ndarray]:
+        """:meth:`value` with a scalar fast path (an ODE solver asks for one time at a time, tens of
+        thousands of times per run); arrays of times go through :meth:`value` itself."""
+        form = self.waveform()
+        if form is None:
+            return self.value
+        amplitude, wave = form
+        value = self.value
 
         def smooth_value(t: Any) -> np.ndarray:
             if isinstance(t, float):
-                return amplitude * math.sin(phase(t))
+                return amplitude * wave(t)
             return value(t)
 
         return smooth_value

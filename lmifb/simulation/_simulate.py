@@ -85,7 +85,8 @@ def _segments(signal: Signal, duration: float, start: float) -> list[loops.Segme
         if c - merged[-1] > 1e-12 * max(1.0, duration):
             merged.append(c)
     return [loops.Segment(a, b, signal.on_segment(a, b),
-                          signal.value(0.5 * (a + b)) if signal.piecewise_constant else None)
+                          signal.value(0.5 * (a + b)) if signal.piecewise_constant else None,
+                          signal.waveform())
             for a, b in zip(merged, merged[1:], strict=False)]
 
 

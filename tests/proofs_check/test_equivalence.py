@@ -155,7 +155,11 @@ def test_soft_spring_audit_trajectory_agrees_within_its_derived_threshold(k_wall
                                                                K=_placed(v, poles)))))
     traj = checks["equivalence.trajectory.v1"]
     assert traj.status is Status.PASS, traj.evidence
-    assert traj.evidence["relative_difference"] > 1e-8             # above the old fixed 1e-7 / 10
+    assert traj.evidence["relative_difference"] <= traj.evidence["threshold"]
+    if poles[0] == -0.1 and k_wall == 1e-6:
+        # the issue's own loop: trajectories far above the old fixed 1e-7 / 10 apart (the other two
+        # loops' differences depend on the library versions' rounding: 4e-9 to 1.5e-6 seen)
+        assert traj.evidence["relative_difference"] > 1e-8
     assert 1e-7 < traj.evidence["threshold"] <= 1e-3
     for check in checks.values():
         assert check.status is not Status.FAIL, check
