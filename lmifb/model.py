@@ -19,7 +19,7 @@ import enum
 import itertools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -177,7 +177,8 @@ class PolytopicPlant:
         weights = np.asarray(beta, dtype=float)
         if weights.shape != (len(self.vertices),) or np.any(weights < 0) or abs(weights.sum() - 1) > 1e-12:
             raise ValueError(f"beta must be a point of the unit simplex of dimension {len(self.vertices)}")
-        return PlantVertex(**{k: sum(b * getattr(v, k) for b, v in zip(weights, self.vertices, strict=True))
+        return PlantVertex(**{k: cast(np.ndarray, sum(b * getattr(v, k)
+                                                      for b, v in zip(weights, self.vertices, strict=True)))
                               for k in MATRICES})
 
 

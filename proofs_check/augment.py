@@ -13,6 +13,8 @@ Closed loop (Eq. (6)): ``A_cl = A_aug - B_aug K``, ``C_cl = C_aug - D_aug K``, `
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from ._data import Vertex
@@ -78,5 +80,6 @@ def convex_combination(vertices: tuple[Vertex, ...] | list[Vertex], beta: np.nda
     """Plant at the point ``beta`` of the unit simplex, Eq. (3)."""
     beta = np.asarray(beta, dtype=float)
     fields = ("A", "B", "H", "C", "D", "G")
-    out = {f: sum(b * getattr(v, f) for b, v in zip(beta, vertices, strict=True)) for f in fields}
+    out = {f: cast(np.ndarray, sum(b * getattr(v, f) for b, v in zip(beta, vertices, strict=True)))
+           for f in fields}
     return Vertex(**out)

@@ -73,7 +73,7 @@ def test_box_samples_cover_the_box(phi, budget, seed, data):
     # the centre, and every corner while there are at most budget // 4 of them
     assert np.any(np.all(np.isclose(P, 0.5 * (L + H), rtol=1e-12, atol=1e-12), axis=1))
     if 2**phi <= max(budget // 4, 2):
-        for corner in itertools.product(*zip(L, H)):
+        for corner in itertools.product(*zip(L, H, strict=True)):
             assert np.any(np.all(np.isclose(P, corner, rtol=1e-12, atol=1e-12), axis=1)), corner
     # at least half of the budget fills the interior (the space-filling part)
     W = np.array(width)
