@@ -146,11 +146,33 @@ def test_det_1e_3_designs_are_certified(objective):
     assert cert.verdict is Verdict.CERTIFIED, (cert.failed, cert.inconclusive)
 
 
-def test_det_1e_6_design_is_certified():
-    """Before: 'infeasible' (exit 1). Now designed in the Riccati coordinates and certified."""
+def test_det_1e_6_design_is_designed_and_nothing_false_is_claimed():
+    """Before: 'infeasible' (exit 1). Now designed in the Riccati coordinates. A feasibility design's
+    gain is the solver's choice among the feasible ones, and it depends on the machine's BLAS kernels:
+    ||K|| ~ 1.5e4 on the Intel machines of earlier runs (certified), 7e4 on AMD EPYC (2026-12-25), where
+    the realized loop's comparison with the design loop has an a-priori error bound above its 1e-3
+    limit (cond(sI - A) ~ 6e13) and is *inconclusive*. So: designed, no check fails, every check that
+    is not those comparisons passes, and they are undecided only for that stated reason."""
     from proofs_check import Verdict, verify
+    from proofs_check._check import Status
 
     design = lmifb.synthesize(_spec(_soft_two_mass(1e-6), 0.005, Objective.FEASIBLE), solver="CLARABEL")
+    cert = verify(json.loads(json.dumps(design.to_json())))
+    assert cert.verdict in (Verdict.CERTIFIED, Verdict.INCONCLUSIVE), (cert.failed, cert.inconclusive)
+    assert not cert.failed
+    for check in cert.checks:
+        if check.status is Status.PASS:
+            continue
+        assert check.status is Status.INCONCLUSIVE, check
+        assert check.id in ("equivalence.tf.v1", "equivalence.trajectory.v1"), check
+        assert "too ill-conditioned for this comparison to decide" in check.evidence["reason"], check
+
+
+def test_det_1e_6_min_gain_design_is_certified():
+    """The same plant with the smallest gain (||K|| ~ 17): certified, comparisons included."""
+    from proofs_check import Verdict, verify
+
+    design = lmifb.synthesize(_spec(_soft_two_mass(1e-6), 0.005, Objective.MIN_GAIN), solver="CLARABEL")
     cert = verify(json.loads(json.dumps(design.to_json())))
     assert cert.verdict is Verdict.CERTIFIED, (cert.failed, cert.inconclusive)
 
