@@ -176,11 +176,28 @@ def summary(doc: dict[str, Any], cert: dict[str, Any], out: Path | None,
         lines.append(f"  FAILED: {cid}")
     for cid in cert["inconclusive"]:
         lines.append(f"  INCONCLUSIVE: {cid}")
+    lines += _hint_lines(doc, cert)
     if out is not None:
         names = ["results.json", "controller.mat"] + ([TRACES_FILE] if doc.get("simulations") else []) + [f for f, on in (
             ("report.html", "html" in outputs), ("report.pdf", "pdf" in outputs)) if on]
         lines.append(f"  outputs: {out}/ ({', '.join(names)})")
     return "\n".join(lines)
+
+
+def _hint_lines(doc: dict[str, Any], cert: dict[str, Any]) -> list[str]:
+    """What to try when the realized loop's comparison with the design loop could not be decided for
+    its conditioning (proofs_check says so in the check's ``reason``): a smaller gain, if the design
+    did not already ask for the smallest."""
+    undecided = [c for c in cert.get("checks", []) if c.get("id") in cert.get("inconclusive", [])
+                 and str(c.get("id", "")).startswith("equivalence.")
+                 and "ill-conditioned" in str((c.get("evidence") or {}).get("reason", ""))]
+    objective = (doc.get("design") or {}).get("objective")
+    if not undecided or objective == "min-gain" or (doc.get("gain") or {}).get("source") == "audit":
+        return []
+    gain = (doc.get("conditioning") or {}).get("gain_norm")
+    size = f" (||K|| = {gain:.3g})" if isinstance(gain, (int, float)) else ""
+    return [f"  hint: the realized loop is too ill-conditioned{size} for its comparison with the design "
+            "loop to be decided; \"objective\": \"min-gain\" designs the smallest gain the same LMIs allow"]
 
 
 def _conditioning_line(doc: dict[str, Any]) -> list[str]:
@@ -267,7 +284,7 @@ def _verify(args: Any, worker: RenderWorker | None) -> int:
             worker.draw_early("simulations", doc)
     # certified as written: the traces go to simulations.npz, the checker reads the stored metrics
     with progress.stage("certifying with proofs_check (LMIs, grids, exact H-inf norms)"):
-        doc["certificate"] = certify(split_traces(doc)[0], _design_document(source))
+        doc["certificate"] = certify(split_traces(doc, compress=False)[0], _design_document(source))
     return _finish(args, doc, Path(args.out) if args.out else _default_out(spec.name), progress, worker)
 
 

@@ -23,3 +23,28 @@ def test_an_audit_without_lyapunov_matrix_prints_no_cond_x(tmp_path):
     res = run_cli([EXAMPLES / "pendulum_position_paper_gain.json", "--out", tmp_path / "out", *FAST])
     assert "Traceback" not in res.err and "internal error" not in res.err
     assert all("cond(X)" not in s for s in res.out.splitlines() if "gain ||K||" in s)
+
+
+def _hint_case(objective="feasible", source="synthesized", reason="the error bound 0.00493 exceeds "
+               "0.001: too ill-conditioned for this comparison to decide", cid="equivalence.tf.v1",
+               status="inconclusive"):
+    from lmifb.cli._run import _hint_lines
+
+    doc = {"design": {"objective": objective}, "gain": {"source": source},
+           "conditioning": {"gain_norm": 72343.3}}
+    check = {"id": cid, "status": status, "evidence": {"reason": reason}}
+    cert = {"checks": [check], "inconclusive": [cid] if status == "inconclusive" else [], "failed": []}
+    return _hint_lines(doc, cert)
+
+
+def test_an_ill_conditioned_comparison_suggests_the_smallest_gain():
+    (line,) = _hint_case()
+    assert "||K|| = 7.23e+04" in line and '"objective": "min-gain"' in line
+
+
+def test_no_hint_where_it_would_not_help():
+    assert _hint_case(objective="min-gain") == []                  # already the smallest gain
+    assert _hint_case(source="audit") == []                         # a given gain: nothing to design
+    assert _hint_case(reason="the transfer functions differ") == []  # not a conditioning problem
+    assert _hint_case(cid="poles.v1") == []                          # not the loop comparison
+    assert _hint_case(status="pass") == []
