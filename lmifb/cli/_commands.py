@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import atexit
 import gc
+import importlib
 import json
 import os
 import signal
@@ -143,13 +144,19 @@ def verify_main(argv: list[str] | None = None) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``lmifb``."""
     args = main_parser().parse_args(argv)
-    from . import _analyze, _run, _sweep
-
-    handler = {"run": _run.run_verify, "design": _run.run_design, "verify": _run.run_reverify,
-               "report": _run.run_report, "schema": _run.run_schema, "example": _run.run_example,
-               "simulate": _run.run_simulate, "analyze": _analyze.run_analyze,
-               "sweep": _sweep.run_sweep}[args.command]
+    module, name = _HANDLERS[args.command]
+    # only the command's own module is imported: `lmifb schema` needs neither the worst-case analysis
+    # (scipy.optimize, scipy.stats) nor the sweep machinery
+    handler = getattr(importlib.import_module(f"lmifb.cli.{module}"), name)
     return _guarded(handler, args)
+
+
+#: ``lmifb COMMAND`` -> (module of lmifb.cli, function)
+_HANDLERS = {"run": ("_run", "run_verify"), "design": ("_run", "run_design"),
+             "verify": ("_run", "run_reverify"), "report": ("_run", "run_report"),
+             "schema": ("_run", "run_schema"), "example": ("_run", "run_example"),
+             "simulate": ("_run", "run_simulate"), "analyze": ("_analyze", "run_analyze"),
+             "sweep": ("_sweep", "run_sweep")}
 
 
 #: Collection thresholds of the console scripts' processes (Python's defaults are 700, 10, 10). One run
