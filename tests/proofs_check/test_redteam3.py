@@ -17,24 +17,34 @@ of ~1e-2 in the implemented loop. ``equivalence.similarity`` admits it too (its 
 (a force on the velocity equations, w -> y); ``equivalence.trajectory`` runs 400 steps of
 ``0.05 / rho(A)``, far too short to see a slow growth. For state feedback there is no
 ``poles-box.realized`` (and for a plant given by vertices there is none for any feedback), so no
-check looks at the eigenvalues of the implemented loop.
+check looks at the eigenvalues of the implemented loop. (The hiding needs a mode the velocity force
+does not excite, which the mechanical structure A[:q, :q] = 0, B[:q] = 0 rules out -- the refuted case
+below -- but proofs_check does not require that structure for state feedback: B = I4 is accepted.)
+
+Further holes (same file): ``consistency.gain-blocks`` and ``consistency.augmented`` compare the
+stored gain blocks (exported to controller.mat) and augmented vertices normwise, so on a high-gain
+design a small entry may be off by hundreds and the stored blocks close an unstable loop; and for
+state feedback the stored ``Ac, Bc, Cc`` are never read (a dynamic, unstable stored controller is
+certified).
+
+Refuted (passing tests): the same controller change on a mode the transfer-function channel excites,
+and on a plant with the mechanical structure d' = S v, B = [0; I] (equivalence.tf fails -- by a
+factor of 2 only); NaN / Infinity / "nan" / "1e999" / "inf" literals and numbers-as-strings in the
+stored controller; a stored S that is not the plant's with a controller built from it; PBH on exactly
+uncontrollable defective pairs (the float margin stays below its tolerance).
 """
 
 from __future__ import annotations
 
 import copy
 import json
-import sys
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _fixtures import _lists, make_result
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _fixtures import _lists, make_result  # noqa: E402
-
-from proofs_check import Verdict, verify  # noqa: E402
+from proofs_check import Verdict, verify
 
 BIG = 2.0 ** 39          # stiffness and damping of the plant (exact binary64)
 EPS_MODE = 2.0 ** -10    # design damping of the hidden pair: poles -2^-10 +- 128 j
@@ -314,3 +324,83 @@ def test_stored_augmented_system_not_stabilized_by_k_is_not_certified():
     assert (Acl[0, 2], Acl[2, 0], Acl[2, 2]) == (128, -128, Fraction(1, 2) - Fraction(1, 512))
     assert np.max(np.linalg.eigvals(Acl.astype(float)).real) > 0.2
     assert verify(doc).verdict is not Verdict.CERTIFIED
+
+
+# HOLE 5: for state feedback the stored Ac, Bc, Cc are never read (proofs_check takes them as the
+# empty 0x0, 0xn, mx0 of the contract whatever they contain); `lmifb`'s controller.mat exports them.
+# A document whose stored controller is the dynamic, unstable xi' = xi, u = 1000 xi + Dc x is certified.
+
+@pytest.mark.xfail(strict=True, reason="hole: stored_controller replaces every zero-size controller matrix "
+                   "by zeros without looking at the stored one: a state-feedback document carrying an "
+                   "unstable controller state (Ac = [[1]]) is certified")
+def test_a_state_feedback_document_with_a_dynamic_controller_is_not_certified():
+    doc = _mechanical_doc(0.0)
+    c = doc["controller"]
+    assert (c["nc"], c["Ac"], c["Bc"]) == (0, [], [])
+    c["Ac"], c["Bc"], c["Cc"] = [[1.0]], [[1.0, 0.0, 0.0, 0.0]], [[1000.0], [0.0]]
+    # independent: wire plant + stored (Ac, Bc, Cc, Dc); the controller state has the eigenvalue +1
+    v = doc["plant"]["vertices"][0]
+    A, B = np.array(v["A"]), np.array(v["B"])
+    Ac, Bc, Cc, Dc = (np.array(c[k], dtype=float) for k in ("Ac", "Bc", "Cc", "Dc"))
+    wired = np.block([[A + B @ Dc, B @ Cc], [Bc, Ac]])
+    assert np.max(np.linalg.eigvals(wired).real) > 0.5
+    assert verify(doc).verdict is not Verdict.CERTIFIED
+
+
+# --------------------------------------------------------------------------------------------------
+# refuted: controllability near the boundary. Exactly uncontrollable pairs with a defective (Jordan)
+# A = P (lam I + J) P^-1 (integer, unimodular P), B orthogonal to the left eigenvector: the
+# floating-point PBH margin never exceeds its tolerance (measured: at most 0.024 of it over 3000 pairs),
+# so the float layer never claims controllability, and the exact fallback decides.
+
+def _defective_uncontrollable_pairs(count: int):
+    rng = np.random.default_rng(0)
+    out = []
+    while len(out) < count:
+        n = 4
+        J = np.diag(np.ones(n - 1), 1) * rng.integers(1, 5)
+        lam = float(rng.integers(-3, 4))
+        P = (np.eye(n) + np.triu(rng.integers(-3, 4, (n, n)), 1)) @ \
+            (np.eye(n) + np.tril(rng.integers(-3, 4, (n, n)), -1))
+        Pi = np.round(np.linalg.inv(P))
+        if not np.array_equal(P @ Pi, np.eye(n)):
+            continue
+        A = P @ (J + lam * np.eye(n)) @ Pi
+        w = Pi[-1]                                    # w^T A = lam w^T
+        b = rng.integers(-3, 4, n).astype(float)
+        k = int(np.flatnonzero(w)[0])
+        b[k] = 0.0
+        b[k] = -(w @ b) / w[k]
+        if b[k] != round(b[k]):
+            continue
+        out.append((A, b.reshape(n, 1)))
+    return out
+
+
+def _exact_rank(M: list[list[Fraction]]) -> int:
+    M = [row[:] for row in M]
+    rank, rows, cols = 0, len(M), len(M[0])
+    for c in range(cols):
+        piv = next((r for r in range(rank, rows) if M[r][c] != 0), None)
+        if piv is None:
+            continue
+        M[rank], M[piv] = M[piv], M[rank]
+        for r in range(rows):
+            if r != rank and M[r][c] != 0:
+                f = M[r][c] / M[rank][c]
+                M[r] = [x - f * y for x, y in zip(M[r], M[rank], strict=True)]
+        rank += 1
+    return rank
+
+
+def test_pbh_never_claims_an_uncontrollable_defective_pair_controllable():
+    from proofs_check.controllability import pbh_margin, pbh_tolerance
+    for A, B in _defective_uncontrollable_pairs(300):
+        n = A.shape[0]
+        Af = [[Fraction(x) for x in row] for row in A]
+        cols = [[Fraction(x) for x in B[:, 0]]]
+        for _ in range(n - 1):
+            cols.append([sum(Af[i][j] * cols[-1][j] for j in range(n)) for i in range(n)])
+        assert _exact_rank([list(r) for r in zip(*cols, strict=True)]) < n     # independent: uncontrollable
+        margin, _ = pbh_margin(A, B)
+        assert margin <= pbh_tolerance(A, B)
