@@ -138,9 +138,16 @@ def stored_controller(data: ResultData, shapes: dict[str, tuple]) -> dict[str, n
     for name, shape in shapes.items():
         raw = data.controller.get(name)
         try:
-            arr = np.zeros(shape) if 0 in shape else np.array(raw, dtype=float)
+            arr = np.array(raw if raw is not None else [], dtype=float)
         except (TypeError, ValueError):
             return f"controller.{name} is not numeric"
+        if 0 in shape:
+            # an empty matrix must be stored empty: entries stored there would be implemented (and
+            # exported to controller.mat) although no check reads them
+            if arr.size:
+                return (f"controller.{name} has {arr.size} entries although the controller has no "
+                        f"state to give it (expected shape {shape})")
+            arr = np.zeros(shape)
         if arr.shape != shape:
             return f"controller.{name} has shape {arr.shape}, expected {shape}"
         out[name] = arr
@@ -244,16 +251,28 @@ def controller_thresholds(data: ResultData) -> dict[str, float]:
     return {k: unit * v for k, v in _factor_scales(data).items()}
 
 
+#: The controller matrices whose change of variables involves no rounding: copies, negations and
+#: slices of K, the identity (state: Dc = -K; position: Ac = -K3, Cc = I; velocity: Ac = -K3 and
+#: Cc = K3 with K3 = -K[:, n:]). They must be stored exactly; a threshold there would only admit
+#: forgeries (a huge gain lets a perturbation inside c N u ||K|| move a pole across the boundary).
+EXACT_MATRICES = {"state": ("Ac", "Bc", "Cc", "Dc"), "position": ("Ac", "Cc"),
+                  "velocity": ("Ac", "Cc")}
+
+
 def _controller_check(data: ResultData, mine: dict, stored: dict) -> Check:
     """Differences relative to the factor scale of each matrix (not to ``||Y||``, which can vanish
-    by cancellation); threshold ``2 c N u kappa``."""
+    by cancellation); threshold ``2 c N u kappa``; the matrices of :data:`EXACT_MATRICES` must be
+    equal bit for bit (relative difference 0, or infinite)."""
     scales = _factor_scales(data)
     threshold = 2 * SAFETY * (data.n_aug + data.p) * UNIT_ROUNDOFF * _solve_condition(data)
-    rels = {k: _rel(stored[k], mine[k], max(scales[k], float(np.linalg.norm(mine[k])), 1e-300))
+    exact = EXACT_MATRICES.get(data.feedback, ())
+    rels = {k: (0.0 if np.array_equal(stored[k], mine[k]) else math.inf) if k in exact else
+            _rel(stored[k], mine[k], max(scales[k], float(np.linalg.norm(mine[k])), 1e-300))
             for k in mine}
     return _gap_check("equivalence.controller", "stored controller equals the change of variables of K",
                       max(rels.values(), default=0.0), threshold,
-                      {"per_matrix": rels, "solve_condition": _solve_condition(data)})
+                      {"per_matrix": rels, "exact_matrices": list(exact),
+                       "solve_condition": _solve_condition(data)})
 
 
 def _similarity_threshold(data: ResultData, v: Vertex, T: np.ndarray, d: tuple, r: tuple,
@@ -343,6 +362,10 @@ def check_gain_blocks(data: ResultData) -> list[Check]:
         blocks = dict(zip(("K1", "K2", "K3"), gain_blocks(data), strict=True))
     except np.linalg.LinAlgError:
         blocks = {"K1": None, "K2": None, "K3": None}
+    # slices of K (and K3 = -K[:, n:]) are exact; velocity feedback's K1, K2 = K3^-1 K[:, ...] are
+    # solves, compared within the rounding bound of the controller check (2 c N u kappa)
+    solved = ("K1", "K2") if data.feedback == "velocity" else ()
+    threshold = 2 * SAFETY * (data.n_aug + data.p) * UNIT_ROUNDOFF * _solve_condition(data)
     worst = 0.0
     for name, mine in blocks.items():
         raw = gain.get(name)
@@ -354,7 +377,12 @@ def check_gain_blocks(data: ResultData) -> list[Check]:
         except (TypeError, ValueError):
             worst = math.inf
             continue
-        worst = max(worst, _rel(got, mine, max(float(np.linalg.norm(mine)), 1e-300)))
+        if name not in solved:
+            worst = max(worst, 0.0 if np.array_equal(got, mine) else math.inf)
+            continue
+        worst = max(worst, _rel(got, mine, max(float(np.linalg.norm(mine)), 1e-300)) / threshold)
     return [Check.from_margin("consistency.gain-blocks", "consistency",
                               "stored K1, K2, K3 equal the blocks of K (Eq. (21) / Eq. (41))",
-                              1e-9 - worst, 0.0, {"relative_difference": worst, "threshold": 1e-9})]
+                              1.0 - worst, 0.0, {"relative_difference_to_threshold": worst,
+                                                 "threshold": threshold, "exact_blocks": [
+                                                     k for k in ("K1", "K2", "K3") if k not in solved]})]

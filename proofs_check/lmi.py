@@ -205,9 +205,23 @@ def region_families(data: ResultData) -> list[tuple[str, float | None]]:
         wanted.add("hinf")   # a stored gamma / mu is a claim: LMI (12) must back it
     if not wanted & {"hinf", "alpha", "theta"}:
         wanted.add("alpha")
-    params = {"hinf": hinf_level(data), "alpha": reg.alpha or 0.0, "radius": reg.radius,
-              "theta": reg.theta_deg}
+    stated = (data.raw.get("design") or {}).get("region") or {}
+    params = {"hinf": hinf_level(data), "alpha": _harder(stated.get("alpha"), reg.alpha, math.inf),
+              "radius": _harder(stated.get("radius"), reg.radius, 0.0), "theta": reg.theta_deg}
     return [(f, params[f]) for f in ("hinf", "alpha", "radius", "theta") if f in wanted]
+
+
+def _harder(literal: object, value: float | None, toward: float) -> float | None:
+    """The region parameter the LMIs are proved at: ``value`` itself when its literal is an integer
+    (exact), else the next binary64 number ``toward`` the harder side -- a larger alpha, a smaller
+    radius -- beyond every real the decimal text can name (a decimal is within half an ulp of its
+    binary64 value on either side: float(0.3) is below 0.3, and an LMI proved at it would prove the
+    weaker claim). ``None`` (no such constraint) stays None; alpha ``None`` is 0, exact."""
+    if value is None:
+        return 0.0 if toward == math.inf else None
+    if type(literal) is int:
+        return float(value)
+    return math.nextafter(float(value), toward)
 
 
 def hinf_level(data: ResultData) -> float | None:
@@ -311,13 +325,18 @@ def check_consistency(data: ResultData) -> list[Check]:
                     got = np.array(stored[i][f], dtype=float).reshape(ref.shape)
                 except (IndexError, KeyError, TypeError, ValueError):
                     got = np.full(ref.shape, np.inf)
-                gap = float(np.max(np.abs(got - ref), initial=0.0)) / max(1.0, np.max(np.abs(ref), initial=0.0))
+                gap = 0.0 if np.array_equal(got, ref) else float(np.nan_to_num(
+                    np.max(np.abs(got - ref), initial=0.0), nan=np.inf)) or np.inf
                 if gap > worst or not where:
                     worst, where = gap, f"vertex {i + 1}, {f}"
         if len(stored) != len(data.vertices):
             worst, where = math.inf, "number of vertices"
-        checks.append(_relative_gap("consistency.augmented", "stored augmented system equals the rebuild",
-                                    worst, 1.0, 1e-12, {"worst": where}))
+        # the augmentation only places plant blocks next to 0, I and -I: the stored matrices must be
+        # those copies exactly (a tolerance would admit an unstable stored A_aug - B_aug K)
+        checks.append(Check.from_margin(
+            "consistency.augmented", "consistency", "stored augmented system equals the rebuild "
+            "exactly", math.inf if worst == 0 else -math.inf, 0.0,
+            {"worst": where, "largest_difference": worst, "threshold": 0.0}))
     if data.X is not None and data.M is not None:
         residual = float(np.linalg.norm(data.K @ data.X - data.M, 2))
         size = float(np.linalg.norm(data.K, 2) * np.linalg.norm(data.X, 2) + np.linalg.norm(data.M, 2))

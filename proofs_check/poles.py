@@ -181,6 +181,60 @@ def check_poles(data: ResultData) -> list[Check]:
             for i in range(len(aug))]
 
 
+def check_poles_realized(data: ResultData) -> list[Check]:
+    """Family ``poles``: eigenvalues of the *realized* loop -- the plant at every vertex wired to the
+    stored controller ``(Ac, Bc, Cc, Dc)``, the matrices that are implemented and exported -- lie in
+    S(alpha, r, theta). The design loop's checks prove the gain ``K``; this one proves the loop that
+    is built, independently of how far the stored controller is from the change of variables of
+    ``K`` (the equivalence checks compare them within rounding-derived thresholds, and a loop of a
+    huge gain can move a pole across the boundary inside such a threshold). Not run when the stored
+    controller does not fit (``equivalence.realization`` fails then)."""
+    from .equivalence import expected_controller, stored_controller
+
+    try:
+        c = stored_controller(data, {k: v.shape for k, v in expected_controller(data).items()})
+    except np.linalg.LinAlgError:
+        return []
+    if isinstance(c, str):
+        return []
+    size = data.n + c["Ac"].shape[0]      # without the omega states (omega' = w: rows of zeros)
+    with np.errstate(invalid="ignore", over="ignore"):     # a non-finite controller: infinite discs
+        loops, forming = _realized_loops(data, c, size)
+    w, margins, tols = eig_margins(np.stack(loops), data.region, np.stack(forming))
+    return [_point_check(f"poles.realized.v{i + 1}", "poles", "realized-loop eigenvalues (plant and "
+                         f"the stored Ac, Bc, Cc, Dc) in S(alpha, r, theta) at vertex {i + 1}",
+                         w[i], margins[i], tols[i], {"region": data.region.__dict__})
+            for i in range(len(loops))]
+
+
+def _realized_loops(data: ResultData, c: dict[str, np.ndarray], size: int):
+    """The realized loops at the vertices and entrywise bounds of their forming error."""
+    from .equivalence import realized_loop
+
+    loops, forming = [], []
+    for i, v in enumerate(data.vertices):
+        A_r = realized_loop(data, v, c)[0][:size, :size]
+        # A_r = [[A + B Dc Px, B Cc], [Bc Px, Ac]]: the selections Px are exact, the products with B
+        # are sums of m terms; the scope's radii bound the vertex plant itself
+        F = np.abs(np.hstack([c["Dc"] @ _measurement_rows(data), c["Cc"]]))
+        bound = np.zeros((size, size))
+        bound[:data.n] = (data.m + 1) * EPS * (np.abs(v.B) @ F)
+        if data.radii is not None:
+            r = data.radii[i]
+            bound[:data.n, :data.n] += r.A
+            bound[:data.n] += r.B @ F
+        loops.append(A_r)
+        forming.append(bound + EPS * np.abs(A_r))
+    return loops, forming
+
+
+def _measurement_rows(data: ResultData) -> np.ndarray:
+    """``Px`` of the measurements ``y_m = Px x + ...`` (:func:`~.equivalence.realized_loop`)."""
+    from .equivalence import _measurement_maps
+
+    return _measurement_maps(data)[0]
+
+
 def _stack_loops(data: ResultData, beta: np.ndarray) -> np.ndarray:
     aug = np.stack([augment(data.feedback, v).A - augment(data.feedback, v).B @ data.K
                     for v in data.vertices])

@@ -74,6 +74,7 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
         families.append(("lmi", lambda: lmi.check_gain_lmis(data)))
     families += [
         ("poles", lambda: poles.check_poles(data)),
+        ("poles", lambda: poles.check_poles_realized(data)),
         ("poles-grid", lambda: poles.check_poles_grid(data, grid_points)),
         ("poles-box", lambda: poles.check_poles_box(data)),
         ("hinf", lambda: _hinf(data)),

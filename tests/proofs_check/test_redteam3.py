@@ -7,7 +7,12 @@ loop wired from the STORED controller matrices is formed exactly, so its eigenva
 closed form (the loops below are block diagonal with 2x2 blocks [[a, b], [-b, a]], eigenvalues
 a +- j b, or diagonal).
 
-The hole (xfail strict, the checker currently certifies it): ``equivalence.controller`` compares the
+The holes were certified when this file was written (strict xfails then); they are closed now and the
+tests pass: the controller matrices that involve no rounding must be stored exactly
+(``equivalence.controller``: Dc = -K for state feedback; Ac, Cc for position and velocity), the realized
+loop's own eigenvalues are proved in the region at every vertex (``poles.realized.v*``), the slices of
+K in ``gain`` and the augmented vertices must equal the rebuild exactly, and an empty controller
+matrix must be stored empty. As found: ``equivalence.controller`` compared the
 stored controller with the change of variables of K relative to ``||K||``, with the threshold
 ``2 c N u`` (~2.8e-14 for N = 4). For state feedback ``Dc = -K`` is exact (a negation), yet a
 deviation of ``2.8e-14 ||K||`` is admitted; on a high-gain design (``||K|| ~ 8e11``, closed loop of
@@ -125,11 +130,6 @@ def test_premise_the_honest_high_gain_design_is_certified():
 # --------------------------------------------------------------------------------------------------
 # HOLE 1: an unstable implemented loop is certified as the (Hurwitz) design loop
 
-@pytest.mark.xfail(strict=True, reason="hole: equivalence.controller admits 2cNu ||K|| (~1e-2 absolute "
-                   "at ||K|| ~ 8e11) in the stored Dc although Dc = -K is exact; similarity's threshold "
-                   "grows with the gain; tf does not excite the changed mode; no check takes the "
-                   "eigenvalues of the implemented state-feedback loop -> an unstable realized loop is "
-                   "certified")
 def test_unstable_realized_loop_hidden_from_the_comparisons_is_not_certified():
     doc = _hidden_mode_doc(DELTA)
     # independent: the stored controller implements the loop with poles 3/1024 +- 128 j (unstable)
@@ -163,8 +163,6 @@ def test_premise_the_honest_decay_design_is_certified():
     assert verify(_decay_doc(0.0)).verdict is Verdict.CERTIFIED
 
 
-@pytest.mark.xfail(strict=True, reason="hole: same as above on the region claim Re s < -10: the stored Dc "
-                   "(-K + 1e-3 e1 e1^T, ||K|| = 1.4e11) implements a pole at -9.9991, certified")
 def test_decay_rate_violated_by_the_stored_controller_is_not_certified():
     doc = _decay_doc(1e-3)
     realized = _exact_realized(doc)
@@ -294,9 +292,6 @@ def _exact_loop_of_blocks(doc: dict) -> list[list[Fraction]]:
     return [[A[i][j] - sum(B[i][k] * K[k][j] for k in range(m)) for j in range(n)] for i in range(n)]
 
 
-@pytest.mark.xfail(strict=True, reason="hole: consistency.gain-blocks compares the stored K1, K2, K3 with "
-                   "the blocks of K relative to the block norm (1e-9): an entry of K2 off by 500 on a "
-                   "gain of norm 7.8e11 passes, and the stored blocks close an unstable loop")
 def test_stored_gain_blocks_that_close_an_unstable_loop_are_not_certified():
     doc = _mechanical_doc(0.0)
     doc["gain"]["K2"][0][0] -= 500.0
@@ -312,8 +307,6 @@ def test_stored_gain_blocks_that_close_an_unstable_loop_are_not_certified():
 # of the matrix (5.5e11 here): an augmented A with the damping entry changed by 0.5 passes, and the
 # stored augmented system closed with the stored K is unstable.
 
-@pytest.mark.xfail(strict=True, reason="hole: consistency.augmented tolerates 1e-12 max|A_aug| per entry "
-                   "(0.55 here): a stored augmented system that the stored K does not stabilize passes")
 def test_stored_augmented_system_not_stabilized_by_k_is_not_certified():
     doc = _mechanical_doc(0.0)
     doc["augmented"]["vertices"][0]["A"][2][2] += 0.5
@@ -330,9 +323,6 @@ def test_stored_augmented_system_not_stabilized_by_k_is_not_certified():
 # empty 0x0, 0xn, mx0 of the contract whatever they contain); `lmifb`'s controller.mat exports them.
 # A document whose stored controller is the dynamic, unstable xi' = xi, u = 1000 xi + Dc x is certified.
 
-@pytest.mark.xfail(strict=True, reason="hole: stored_controller replaces every zero-size controller matrix "
-                   "by zeros without looking at the stored one: a state-feedback document carrying an "
-                   "unstable controller state (Ac = [[1]]) is certified")
 def test_a_state_feedback_document_with_a_dynamic_controller_is_not_certified():
     doc = _mechanical_doc(0.0)
     c = doc["controller"]
@@ -404,3 +394,64 @@ def test_pbh_never_claims_an_uncontrollable_defective_pair_controllable():
         assert _exact_rank([list(r) for r in zip(*cols, strict=True)]) < n     # independent: uncontrollable
         margin, _ = pbh_margin(A, B)
         assert margin <= pbh_tolerance(A, B)
+
+
+# --------------------------------------------------------------------------------------------------
+# The two closures of holes 1-2 each refute them alone: the exact Dc = -K rule and the realized loop's
+# own eigenvalues (which also guard position and velocity feedback, whose Bc, Dc involve rounding)
+
+@pytest.mark.parametrize("doc_of", [lambda: _hidden_mode_doc(DELTA), lambda: _decay_doc(1e-3)])
+def test_each_closure_refutes_the_forged_controller_alone(doc_of, monkeypatch):
+    from proofs_check import equivalence, poles
+    from proofs_check._check import Status
+    from proofs_check._data import parse_result
+
+    data = parse_result(doc_of())
+    realized = poles.check_poles_realized(data)
+    assert [c.status for c in realized] == [Status.FAIL]          # the implemented loop's poles
+    controller = {c.id: c for c in equivalence.check_equivalence(data)}["equivalence.controller"]
+    assert controller.status is Status.FAIL                       # Dc is not -K bit for bit
+    # without the exact rule, the realized-loop check still keeps the verdict from certified
+    monkeypatch.setattr(equivalence, "EXACT_MATRICES", {})
+    assert verify(doc_of()).verdict is not Verdict.CERTIFIED
+    # and without the realized-loop check, the exact rule does
+    monkeypatch.undo()
+    monkeypatch.setattr(poles, "check_poles_realized", lambda data: [])
+    assert verify(doc_of()).verdict is not Verdict.CERTIFIED
+
+
+def test_the_realized_loop_check_passes_on_the_honest_documents():
+    from proofs_check import poles
+    from proofs_check._check import Status
+    from proofs_check._data import parse_result
+
+    for doc in (_hidden_mode_doc(0.0), _decay_doc(0.0)):
+        assert [c.status for c in poles.check_poles_realized(parse_result(doc))] == [Status.PASS]
+
+
+# --------------------------------------------------------------------------------------------------
+# A decimal alpha below its binary64 value (float(0.3) < 0.3): the LMIs were proved at the float, the
+# weaker claim. Not exploited (the gap is 1e-17), closed by construction: the region families are
+# proved at the binary64 neighbour on the harder side unless the literal is an integer.
+
+@pytest.mark.parametrize(("alpha", "radius"), [(0.3, 0.1), (8.0, 40.0), (8, 40), (1e-400, None)])
+def test_the_lmis_are_proved_for_the_decimal_region_they_state(alpha, radius):
+    from proofs_check._data import parse_result
+    from proofs_check.lmi import region_families
+
+    v = {"A": np.array([[0.0, 1.0], [-2.0, -3.0]]), "B": np.array([[0.0], [1.0]]),
+         "H": np.zeros((2, 0)), "C": np.zeros((0, 2)), "D": np.zeros((0, 1)), "G": np.zeros((0, 0)),
+         "S": np.eye(1), "E": np.zeros((1, 0))}
+    doc = make_result([v], "state", alpha=1.0, X=np.eye(2), M=np.zeros((1, 2)))
+    doc["design"]["region"] = {"alpha": alpha, "radius": radius}
+    params = dict(region_families(parse_result(json.loads(json.dumps(doc)))))
+    stated_alpha = Fraction(str(alpha)) if alpha != 1e-400 else Fraction(1, 10**400)
+    assert Fraction(params["alpha"]) >= stated_alpha            # at least the decimal it spells
+    if isinstance(alpha, int):
+        assert params["alpha"] == alpha                          # an integer is exact
+    else:
+        assert params["alpha"] > stated_alpha
+    if radius is not None:
+        assert Fraction(params["radius"]) <= Fraction(str(radius))
+        assert (params["radius"] == radius) if isinstance(radius, int) else \
+            (Fraction(params["radius"]) < Fraction(str(radius)))
