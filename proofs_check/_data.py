@@ -99,6 +99,42 @@ def _opt_float(value: Any, where: str) -> float | None:
     return x
 
 
+def _object(value: Any, where: str, optional: bool = True) -> dict[str, Any]:
+    """``value`` when it is a JSON object (``{}`` for a null that may be absent), else a
+    ResultFormatError naming the field: every reader of the document takes these fields for
+    mappings, and a list or a string there would otherwise end in an AttributeError."""
+    if value is None and optional:
+        return {}
+    if not isinstance(value, dict):
+        raise ResultFormatError(f"{where}: expected a JSON object, got {type(value).__name__}")
+    return value
+
+
+def _containers(doc: dict[str, Any]) -> None:
+    """The optional objects of the document are objects (null or absent is allowed)."""
+    _object(doc.get("lmi"), "$.lmi")
+    _object(doc.get("controller"), "$.controller")
+    design, plant = doc["design"], doc["plant"]
+    for key in ("region", "limits", "output"):
+        _object(design.get(key), f"$.design.{key}")
+    for key in ("parametric", "names"):
+        _object(plant.get(key), f"$.plant.{key}")
+    lmi = doc.get("lmi") or {}
+    _object(lmi.get("parameter_dependent"), "$.lmi.parameter_dependent")
+    vertices = plant.get("vertices")
+    if vertices is not None and not isinstance(vertices, list):
+        raise ResultFormatError(f"$.plant.vertices: expected a JSON array, got {type(vertices).__name__}")
+    for i, v in enumerate(vertices or []):
+        _object(v, f"$.plant.vertices[{i}]", optional=False)
+
+
+def _dimension(plant: dict[str, Any], key: str) -> int:
+    value = plant.get(key)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ResultFormatError(f"$.plant.{key}: must be an integer, got {value!r}")
+    return value
+
+
 def parse_result(doc: dict[str, Any]) -> ResultData:
     """Validate the parts of ``doc`` the checker needs and convert them to arrays."""
     if not isinstance(doc, dict):
@@ -109,13 +145,13 @@ def parse_result(doc: dict[str, Any]) -> ResultData:
         design, plant, gain = doc["design"], doc["plant"], doc["gain"]
     except KeyError as exc:
         raise ResultFormatError(f"$.{exc.args[0]}: missing") from None
+    for key, value in (("design", design), ("plant", plant), ("gain", gain)):
+        _object(value, f"$.{key}", optional=False)
+    _containers(doc)
     feedback = design.get("feedback")
     if feedback not in ("position", "velocity", "state"):
         raise ResultFormatError(f"$.design.feedback: unknown value {feedback!r}")
-    try:
-        n, q, m, p, ny = (int(plant[k]) for k in ("n", "q", "m", "p", "ny"))
-    except (KeyError, TypeError, ValueError):
-        raise ResultFormatError("$.plant: n, q, m, p, ny must be integers") from None
+    n, q, m, p, ny = (_dimension(plant, k) for k in ("n", "q", "m", "p", "ny"))
     if n != 2 * q or q < 1 or m < 1 or p < 0 or ny < 0:
         raise ResultFormatError(f"$.plant: inconsistent dimensions n={n}, q={q}, m={m}, p={p}, ny={ny}")
     raw_vertices = plant.get("vertices") or []

@@ -16,8 +16,9 @@ decision is made on the expression tree, never by sampling. Walking each tree bo
 
 A lifted sub-expression (an *atom*) becomes a new polytope coordinate whose range is a rigorous
 interval enclosure (:mod:`proofs_check._interval`) of its values over the box; atoms are shared by
-their canonical form (``ast.dump``), so ``ks/Ms``, ``bs/Ms`` and ``1/Ms`` all use the one coordinate
-``1/(Ms)``. The transformed entries are multi-affine in the coordinates, so for every parameter point
+their canonical form (``ast.dump`` and the exact decimal each float literal spells, so that two
+decimals with one binary64 value are two atoms), so ``ks/Ms``, ``bs/Ms`` and ``1/Ms`` all use the one
+coordinate ``1/(Ms)``. The transformed entries are multi-affine in the coordinates, so for every parameter point
 the plant is the multilinear interpolation of its values at the corners of the coordinate box: every
 physical plant lies in the convex hull of those corner plants.
 """
@@ -27,6 +28,7 @@ from __future__ import annotations
 import ast
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from decimal import Decimal, InvalidOperation
 
 from . import _interval as iv
 from ._expr import ExpressionError, parse_expression
@@ -53,6 +55,23 @@ def _literal(node: ast.Constant) -> float:
         return float(node.value)
     except OverflowError:
         raise IntervalError(f"the literal {str(node.value)[:20]}... is too large for binary64") from None
+
+
+def _decimal_key(text: str) -> str:
+    """The exact decimal a float literal spells, as ``digits e exponent`` with no leading or trailing
+    zeros (``0.10`` and ``1e-1`` give one key; no rounding, and no power of ten is ever formed, so
+    ``1e-999999999`` costs nothing)."""
+    try:
+        sign, digits, exponent = Decimal(text).as_tuple()
+    except (InvalidOperation, ValueError):
+        return "text:" + text
+    if not isinstance(exponent, int):            # NaN / Infinity: not a Python literal
+        return "text:" + text
+    ds = "".join(map(str, digits)).lstrip("0")
+    if not ds:
+        return "0"
+    stripped = ds.rstrip("0")
+    return f"{'-' if sign else ''}{stripped}e{exponent + len(ds) - len(stripped)}"
 
 
 def names_used(node: ast.AST) -> set[str]:
@@ -96,8 +115,25 @@ class Lifter:
     box: dict[str, Interval]          # every parameter (fixed ones as decimal points)
     atoms: dict[str, Atom] = field(default_factory=dict)   # canonical key -> atom
 
+    _source: str = field(default="", init=False, repr=False)   # the text being transformed
+
     def transform(self, text: str) -> tuple[Tree, dict[str, int]]:
+        self._source = text.strip()       # parse_expression parses the stripped text
         return self._walk(parse_expression(text))
+
+    def _key(self, node: ast.expr) -> str:
+        """The canonical form an atom is shared by: ``ast.dump``, which holds a float literal only as
+        its binary64 value, plus the exact decimal each float literal spells. ``1e17`` and
+        ``1.00000000000000001e17`` are one double but two reals; one coordinate for both would make
+        ``sin(1e17 p) - sin(1.00000000000000001e17 p)`` identically zero."""
+        spelled = []
+        for sub in ast.walk(node):
+            if isinstance(sub, ast.Constant) and type(sub.value) is float:
+                text = ast.get_source_segment(self._source, sub)
+                if text is None:
+                    raise ExpressionError("a float literal without its source text")
+                spelled.append(_decimal_key(text))
+        return ast.dump(node) + "|" + ",".join(spelled)
 
     def _walk(self, node: ast.expr) -> tuple[Tree, dict[str, int]]:
         if not names_used(node) & set(self.interval_names):
@@ -109,7 +145,7 @@ class Lifter:
             return (("neg", t) if isinstance(node.op, ast.USub) else t), d
         if isinstance(node, ast.BinOp):
             return self._binary(node)
-        return self._lift(node, ast.dump(node), ast.unparse(node))
+        return self._lift(node, self._key(node), ast.unparse(node))
 
     def _binary(self, node: ast.BinOp) -> tuple[Tree, dict[str, int]]:
         op = node.op
@@ -124,7 +160,7 @@ class Lifter:
                 a, da = self._walk(node.left)
                 return ("mul", a, ("const", Interval.point(1.0) / enclose(node.right, self.box))), da
             left = self._walk(node.left)       # left to right: the numerator's atoms come first
-            recip = self._lift(node.right, "recip:" + ast.dump(node.right),
+            recip = self._lift(node.right, "recip:" + self._key(node.right),
                                f"1/({ast.unparse(node.right)})", reciprocal=True)
             return self._product(node, left, recip)
         if isinstance(node.right, ast.Constant) and names_used(node.left) & set(self.interval_names):
@@ -135,14 +171,14 @@ class Lifter:
                 return self._walk(node.left)
             if exact and _literal(node.right) == 0.0:
                 return ("const", Interval.point(1.0)), {}
-        return self._lift(node, ast.dump(node), ast.unparse(node))
+        return self._lift(node, self._key(node), ast.unparse(node))
 
     def _product(self, node: ast.expr, left: tuple[Tree, dict[str, int]],
                  right: tuple[Tree, dict[str, int]]) -> tuple[Tree, dict[str, int]]:
         (a, da), (b, db) = left, right
         deg = {k: da.get(k, 0) + db.get(k, 0) for k in da.keys() | db.keys()}
         if any(v > 1 for v in deg.values()):
-            return self._lift(node, ast.dump(node), ast.unparse(node))
+            return self._lift(node, self._key(node), ast.unparse(node))
         return ("mul", a, b), deg
 
     def _lift(self, node: ast.expr, key: str, text: str, reciprocal: bool = False

@@ -213,13 +213,14 @@ def region_families(data: ResultData) -> list[tuple[str, float | None]]:
 
 def _harder(literal: object, value: float | None, toward: float) -> float | None:
     """The region parameter the LMIs are proved at: ``value`` itself when its literal is an integer
-    (exact), else the next binary64 number ``toward`` the harder side -- a larger alpha, a smaller
-    radius -- beyond every real the decimal text can name (a decimal is within half an ulp of its
-    binary64 value on either side: float(0.3) is below 0.3, and an LMI proved at it would prove the
-    weaker claim). ``None`` (no such constraint) stays None; alpha ``None`` is 0, exact."""
+    that binary64 holds exactly (9007199254740993 = 2^53 + 1 reads as 2^53), else the next binary64
+    number ``toward`` the harder side -- a larger alpha, a smaller radius -- beyond every real the
+    literal can name (a decimal, or an integer above 2^53, is within half an ulp of its binary64
+    value on either side: float(0.3) is below 0.3, and an LMI proved at it would prove the weaker
+    claim). ``None`` (no such constraint) stays None; alpha ``None`` is 0, exact."""
     if value is None:
         return 0.0 if toward == math.inf else None
-    if type(literal) is int:
+    if type(literal) is int and float(value) == literal:   # exact comparison of an int and a float
         return float(value)
     return math.nextafter(float(value), toward)
 

@@ -344,7 +344,8 @@ def verify_certificates(result: dict[str, Any], certificates: list[dict[str, Any
 
 def _coverage(data: ResultData, entries: list[dict[str, Any]]) -> Check:
     """The entries of a parameter-dependent design prove its claims: stability, every region family of
-    ``design.region`` at least at its level, and ``||T||_inf < gamma`` (entry mu <= gamma^2, exact)."""
+    ``design.region`` at least at its level, and the H-inf claim: an ``hinf`` entry with mu <= gamma^2
+    and mu <= the stored mu (exact comparisons), whichever of gamma and mu is stored."""
     from fractions import Fraction
 
     def covered(family: str, ok) -> bool:
@@ -357,9 +358,12 @@ def _coverage(data: ResultData, entries: list[dict[str, Any]]) -> Check:
         missing.append(f"radius <= {reg.radius}")
     if reg.theta_deg is not None and not covered("theta", lambda t: t <= reg.theta_deg):
         missing.append(f"theta <= {reg.theta_deg}")
-    gamma = data.gamma
-    if gamma is not None and not covered("hinf", lambda mu: Fraction(mu) <= Fraction(gamma) ** 2):
-        missing.append(f"hinf mu <= gamma^2 = {gamma * gamma}")
+    # the H-inf claim is ||T||_inf < gamma for a stored gamma and < sqrt(mu) for a stored mu (what
+    # hinf.v* and the report state when gamma is null): an entry must prove the smaller of the two
+    levels = ([Fraction(data.gamma) ** 2] if data.gamma is not None else []) + \
+        ([Fraction(data.mu)] if data.mu is not None else [])
+    if levels and not covered("hinf", lambda mu: math.isfinite(mu) and Fraction(mu) <= min(levels)):
+        missing.append(f"hinf mu <= {float(min(levels))!r} (the stated gamma^2 or mu, the smaller)")
     return Check.from_margin("pdlf.coverage", "pdlf", "the certificates cover every claim of the design",
                              math.inf if not missing else -math.inf, 0.0, {"missing": missing})
 

@@ -226,7 +226,10 @@ def _box_corner_plants(exprs, params, env, shapes) -> tuple[list[Vertex], list[V
     if 2 ** len(names) > MAX_VERTICES:
         raise ScopeError(f"{2 ** len(names)} corners exceed the limit {MAX_VERTICES}")
     mids, rads = [], []
-    for corner in itertools.product(*[params[p] for p in names]):
+    # the corners of the box the bounds spell, widened outward to binary64 (as the box scope's env):
+    # the upper bound 4503599627370496.4 reads as 2^52, and a hull of corners taken there would miss
+    # the plants between 2^52 and the stated bound
+    for corner in itertools.product(*[(env[p].lo, env[p].hi) for p in names]):
         point = dict(env, **{p: Interval.point(x) for p, x in zip(names, corner, strict=True)})
         mid, rad = {}, {}
         for key in MATRICES:
@@ -481,8 +484,8 @@ def derive_scope(data: ResultData, design: Mapping[str, Any] | None = None) -> S
             scope = _vertex_scope(data, design)
         else:
             scope = _expression_scope(data, *source, _requested_scope(data, design))
-    except (ScopeError, ExpressionError, IntervalError, KeyError, TypeError, ValueError,
-            OverflowError, IndexError) as exc:
+    except (ScopeError, ExpressionError, IntervalError, AttributeError, KeyError, TypeError,
+            ValueError, OverflowError, IndexError) as exc:
         failed = _check("scope.enclosure", "the physical parameter box could be enclosed by a polytope",
                         None, {"reason": f"{type(exc).__name__}: {exc}"[:500]})
         return Scope("box", f"the parameter box, which could not be enclosed by a polytope ({exc})",

@@ -38,8 +38,8 @@ def _guarded(family: str, run: Callable[[], list[Check]]) -> list[Check]:
                                   math.nan, 0.0, {"reason": f"import failed: {exc}"})]
     except ResultFormatError:
         raise
-    except (ArithmeticError, AssertionError, ValueError, TypeError, KeyError, IndexError,
-            np.linalg.LinAlgError) as exc:
+    except (ArithmeticError, AssertionError, AttributeError, ValueError, TypeError, KeyError,
+            IndexError, np.linalg.LinAlgError) as exc:
         return [Check.from_margin(f"{family}.error", family, f"{family} checks could not be completed",
                                   math.nan, 0.0, {"reason": f"{type(exc).__name__}: {exc}"[:500]})]
 

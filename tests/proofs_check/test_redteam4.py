@@ -6,30 +6,32 @@ principles) and every claim is judged independently of proofs_check: the plant n
 document's decimal text is evaluated in exact rational arithmetic (fractions) or with mpmath at 60
 digits, and its closed-loop eigenvalues are computed with numpy.
 
-Holes (strict xfails; the reason names the missing check):
+Holes found by this pass, each closed and kept as a test (what closed it in brackets):
 
-* ``scope: "polytope"`` takes the corners of the parameter box at the binary64 values of the bounds,
-  not at the decimal numbers they spell (the box scope widens them, the polytope scope does not), and
-  still states that the hull "contains every plant of the box". With ``a`` in
-  ``[4503599627370495, 4503599627370496.4]`` the upper bound reads as 2^52, so the entry ``a - 2^52``
-  is proved on ``[-1, 0]`` while the box reaches 0.4, where the loop is unstable.
-* Lifted atoms are shared by ``ast.dump``, which identifies float literals by their binary64 value:
-  ``sin(1e17*p)`` and ``sin(1.00000000000000001e17*p)`` become one coordinate, so the checker takes
-  ``3 sin(1e17 p) - 3 sin(1.00000000000000001e17 p)`` to be identically 0, while at ``p = 3/2`` it is
-  4.07 and the loop is unstable.
+* ``scope: "polytope"`` took the corners of the parameter box at the binary64 values of the bounds,
+  not at the decimal numbers they spell, and still stated that the hull "contains every plant of the
+  box". With ``a`` in ``[4503599627370495, 4503599627370496.4]`` the upper bound reads as 2^52, so the
+  entry ``a - 2^52`` was proved on ``[-1, 0]`` while the box reaches 0.4, where the loop is unstable
+  [scope._box_corner_plants: corners at the outward-rounded bounds, as the box scope].
+* Lifted atoms were shared by ``ast.dump``, which identifies float literals by their binary64 value:
+  ``sin(1e17*p)`` and ``sin(1.00000000000000001e17*p)`` became one coordinate, so
+  ``3 sin(1e17 p) - 3 sin(1.00000000000000001e17 p)`` was taken to be identically 0, while at
+  ``p = 3/2`` it is 4.07 and the loop is unstable [_lifting.Lifter._key: the exact decimal of every
+  float literal is part of the key].
 * A ``"certificate": "parameter-dependent"`` document that stores ``mu`` but no ``gamma`` claims
-  ``||T||_inf < sqrt(mu)`` (the ``hinf.v*`` checks and the report take sqrt(mu) as gamma), but
-  ``pdlf._coverage`` asks for an H-inf certificate only when ``gamma`` is stored: the claim is then
-  backed by sampling alone. Four vertices whose norms are 0 and a stated level 0.115, while the
-  midpoint of the first edge (a plant of the hull; not among the 2-per-edge grid points) has norm
-  0.125.
-* ``lmi._harder`` takes an integer ``alpha`` literal as exact, also above 2^53: alpha =
-  9007199254740993 is proved at its binary64 value 2^53. On a single plant the pole enclosures cannot
-  resolve the one-unit gap (inconclusive, refuted below), but on a polytope whose worst plant is the
-  midpoint of an edge (pole -2^53 - 0.38, not a grid point) every check passes.
+  ``||T||_inf < sqrt(mu)``, but ``pdlf._coverage`` asked for an H-inf certificate only when ``gamma``
+  was stored: four vertices whose norms are 0 and a stated level 0.115, while the midpoint of the
+  first edge (not a grid point) has norm 0.125 [the coverage asks for an entry at the smaller of
+  gamma^2 and mu, whichever is stored].
+* ``lmi._harder`` took an integer ``alpha`` literal as exact, also above 2^53: alpha =
+  9007199254740993 was proved at its binary64 value 2^53; on a polytope whose worst plant is the
+  midpoint of an edge (pole -2^53 - 0.38) every check passed [an integer is exact only when binary64
+  holds it].
 * Containers of the wrong JSON type (``"design": [1]``, ``"lmi": [1]``, ``"limits": [39.2]``, ...)
-  end ``verify`` with an ``AttributeError`` traceback instead of a ``ResultFormatError`` naming the
-  field.
+  ended ``verify`` with an ``AttributeError`` traceback [_data.parse_result checks every object it
+  and the readers take for one, naming the field; the plant's dimensions must be JSON integers;
+  ``verify._guarded`` and ``scope.derive_scope`` also turn an AttributeError into an inconclusive
+  check].
 
 Refuted (passing tests): the same polytope design in the box scope, and with an exact integer bound;
 the two sin literals spelled alike; the parameter-dependent document with gamma stored; a pole
@@ -43,6 +45,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from fractions import Fraction
 
 import cvxpy as cp
@@ -97,7 +100,7 @@ def _unstable(A_cl: np.ndarray) -> bool:
 
 
 # --------------------------------------------------------------------------------------------------
-# HOLE: the polytope scope's corners are the binary64 bounds, not the decimal box
+# closed hole: the polytope scope's corners are the binary64 bounds, not the decimal box
 
 K_POLY = np.array([[0.2, 1.0]])          # loop [[0, 1], [e - 0.2, -2]]: stable iff e < 0.2
 
@@ -133,8 +136,6 @@ def test_the_decimal_upper_bound_in_the_box_scope_is_refused():
     assert any(c.startswith("lmi") for c in cert.failed)
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: scope 'polytope' puts the corners at the binary64 bounds "
-                   "(scope._box_corner_plants), not at the decimal box it claims to contain")
 def test_polytope_scope_at_a_decimal_bound_that_rounds_inward_is_not_certified():
     text = _polytope_text("4503599627370496.4", "polytope")
     assert '"max": 4503599627370496.4}' in text and '"scope": "polytope"' in text
@@ -150,7 +151,7 @@ def test_polytope_scope_at_a_decimal_bound_that_rounds_inward_is_not_certified()
 
 
 # --------------------------------------------------------------------------------------------------
-# HOLE: lifted atoms shared across different decimal literals with the same binary64 value
+# closed hole: lifted atoms shared across different decimal literals with the same binary64 value
 
 K_ATOM = np.array([[0.0, 1.0]])          # loop [[0, 1], [A21, -2]]: unstable as soon as A21 > 0
 LIT1, LIT2 = "1e17", "1.00000000000000001e17"     # one binary64 number, two reals (10^17 and 10^17 + 1)
@@ -177,8 +178,6 @@ def test_premise_the_same_literal_twice_is_identically_minus_two_and_certified()
     assert verify(_atom_doc(LIT1), grid_points=GRID).verdict is Verdict.CERTIFIED
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: lifted atoms are keyed by ast.dump (_lifting.Lifter._lift), "
-                   "which merges sin(1e17*p) and sin(1.00000000000000001e17*p) into one coordinate")
 def test_atoms_with_different_decimal_literals_are_not_one_coordinate():
     assert float(LIT1) == float(LIT2) and Fraction(LIT2) - Fraction(LIT1) == 1   # two reals, one double
     a21 = _a21("1.5", LIT2)                                     # p = 3/2 is in the box [1, 2]
@@ -188,8 +187,26 @@ def test_atoms_with_different_decimal_literals_are_not_one_coordinate():
     assert verify(_atom_doc(LIT2), grid_points=GRID).verdict is not Verdict.CERTIFIED
 
 
+def test_atoms_are_shared_by_the_decimal_they_spell():
+    """Two spellings of one decimal share a coordinate, two decimals with one binary64 value do not,
+    and an exponent of a billion is compared without forming the power of ten."""
+    from proofs_check._interval import Interval
+    from proofs_check._lifting import Lifter
+
+    def atoms(*texts: str) -> int:
+        lifter = Lifter(("p",), {"p": Interval(1.0, 2.0)})
+        for t in texts:
+            lifter.transform(t)
+        return len(lifter.atoms)
+
+    assert atoms("sin(0.10*p)", "sin(1e-1*p) + 1") == 1
+    assert atoms("sin(1e17*p)", "sin(1.00000000000000001e17*p)") == 2
+    assert atoms("sin(1e-999999999*p)", "sin(0.0*p)", "sin(1e-999999998*p)") == 3
+    assert atoms("1/(p + 0.3)", "2/(p + 0.30)") == 1
+
+
 # --------------------------------------------------------------------------------------------------
-# HOLE: a parameter-dependent document claiming ||T||_inf < sqrt(mu) with no H-inf certificate
+# closed hole: a parameter-dependent document claiming ||T||_inf < sqrt(mu) with no H-inf certificate
 
 A_PD = np.array([[0.0, 1.0], [-2.0, -3.0]])     # poles -1, -2; e1^T (sI - A)^-1 e2 = 1 / ((s + 1)(s + 2))
 GAMMA_PD = 0.115
@@ -232,8 +249,6 @@ def test_premise_the_same_document_with_gamma_is_refused_by_the_coverage():
     assert cert.failed == ["pdlf.coverage"] and not cert.inconclusive
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: pdlf._coverage requires an H-inf certificate only for a stored "
-                   "gamma; a stored mu alone (the claim sqrt(mu) of hinf.v*) is never proved")
 def test_a_parameter_dependent_mu_claim_without_certificate_is_not_certified():
     mid = np.array([0.5, 0.5, 0.0, 0.0])                  # a plant of the hull of the stored vertices
     assert _pd_norm_at(mid) == 0.125 > GAMMA_PD
@@ -241,10 +256,40 @@ def test_a_parameter_dependent_mu_claim_without_certificate_is_not_certified():
     cert = verify(doc, grid_points=GRID)
     assert any(c.id == "hinf.v1" for c in cert.checks)     # the claim ||T||_inf < sqrt(mu) is checked ...
     assert cert.verdict is not Verdict.CERTIFIED           # ... and false at the midpoint of v1 and v2
+    assert "pdlf.coverage" in cert.failed
+
+
+def _hinf_entry(mu: float) -> dict:
+    """A quadratic bounded-real entry (its own proof is not what these tests are about)."""
+    return {"family": "hinf", "kind": "quadratic", "param": mu, "system": "closed-loop",
+            "P": [_lists(np.eye(2))]}
+
+
+@pytest.mark.parametrize(("gamma", "mu", "entry_mu", "covered"), [
+    (None, 0.04, 0.04, True), (None, 0.04, math.nextafter(0.04, 1.0), False),
+    (0.2, None, 0.04, True),                  # binary64 0.04 is below the exact square of binary64 0.2,
+    (0.2, None, 0.2 ** 2, False),             # which the rounded square 0.04000000000000001 exceeds
+    (0.3, 0.04, 0.09, False), (0.3, 0.04, 0.04, True)])      # both stored: the smaller claim
+def test_the_coverage_asks_for_the_stated_level_of_gamma_or_mu(gamma, mu, entry_mu, covered):
+    """pdlf.coverage alone (the entries' proofs are separate checks): covered iff an hinf entry has
+    mu_entry <= gamma^2 and <= mu, compared exactly (fractions)."""
+    from fractions import Fraction
+
+    from proofs_check._data import parse_result
+    from proofs_check.pdlf import _coverage
+
+    levels = [Fraction(gamma) ** 2] if gamma is not None else []
+    levels += [Fraction(mu)] if mu is not None else []
+    assert (Fraction(entry_mu) <= min(levels)) is covered          # the expectation, by hand
+    doc = _pd_doc(gamma)
+    doc["lmi"]["mu"] = mu
+    entries = doc["lmi"]["parameter_dependent"]["entries"] + [_hinf_entry(entry_mu)]
+    check = _coverage(parse_result(doc), entries)
+    assert (check.status.name == "PASS") is covered, check.evidence
 
 
 # --------------------------------------------------------------------------------------------------
-# HOLE: wrong JSON container types end in a traceback
+# closed hole: wrong JSON container types end in a traceback
 
 @pytest.fixture(scope="module")
 def chain_doc() -> dict:
@@ -269,16 +314,17 @@ WRONG_TYPES = [
 
 
 @pytest.mark.parametrize(("path", "value"), WRONG_TYPES, ids=lambda x: str(x))
-@pytest.mark.xfail(strict=True, raises=AttributeError,
-                   reason="HOLE: a container of the wrong JSON type raises AttributeError "
-                   "(_data.parse_result and the readers of raw fields assume dicts)")
 def test_wrong_container_types_are_a_format_error_not_a_traceback(chain_doc, path, value):
     doc = modified(chain_doc, path, value)
-    try:
-        cert = verify(doc, grid_points=GRID)
-    except ResultFormatError:
-        return
-    assert cert.verdict is not Verdict.CERTIFIED
+    with pytest.raises(ResultFormatError, match=re.escape("$." + ".".join(path))):
+        verify(doc, grid_points=GRID)
+
+
+@pytest.mark.parametrize("value", [2.5, True, "2", None])
+def test_a_dimension_that_is_not_an_integer_is_a_format_error(chain_doc, value):
+    """int(2.5) would read the plant as q = 2; a bool or a string is not a JSON integer either."""
+    with pytest.raises(ResultFormatError, match=re.escape("$.plant.q")):
+        verify(modified(chain_doc, ["plant", "q"], value), grid_points=GRID)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -335,7 +381,7 @@ def test_an_integer_alpha_above_two_to_the_53_that_rounds_down_is_not_certified(
 
 
 # --------------------------------------------------------------------------------------------------
-# HOLE: the same on a polytope whose worst plant lies between the vertices. Four vertices
+# closed hole: the same on a polytope whose worst plant lies between the vertices. Four vertices
 # A_i = -2^53 I + F_i with F_1 = [[-a, s], [0, -a - d]], F_2 = F_1^T, F_3 = F_4 = diag(-a, -a - d) (all
 # entries exact integers); X = I proves LMI (14) at the binary64 alpha 2^53 exactly (He F_i < 0), the
 # vertex poles are 4e6 inside, and the worst plant, the midpoint of v1 and v2 (symmetric, eigenvalue
@@ -351,8 +397,6 @@ def _big_alpha_vertex(a12: int, a21: int) -> dict:
             "G": np.zeros((0, 0)), "S": np.eye(1), "E": np.zeros((1, 0))}
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: lmi._harder takes every integer alpha literal as exact; "
-                   "9007199254740993 is proved at the binary64 2^53, a weaker region")
 def test_an_integer_alpha_above_two_to_the_53_is_proved_at_itself():
     vertices = [_big_alpha_vertex(S_BIG, 0), _big_alpha_vertex(0, S_BIG),
                 _big_alpha_vertex(0, 0), _big_alpha_vertex(0, 0)]
@@ -379,6 +423,25 @@ def _limit_doc(u1: float) -> dict:
     doc = _state_doc([v], np.diag([2.0, 3.0]), np.eye(2), alpha=0)
     doc["design"]["limits"] = {"u_max": [u1, 1.0], "initial_state": [0.25, 0.0]}
     return doc
+
+
+@pytest.mark.parametrize(("literal", "exact"), [(2 ** 53, True), (2 ** 53 + 1, False), (3, True),
+                                              (2 ** 60, True), (2 ** 60 + 1, False)])
+def test_an_integer_region_parameter_is_exact_only_when_binary64_holds_it(literal, exact):
+    """The alpha the LMIs are proved at is the literal itself when it is a binary64 number, else a
+    number beyond it on the harder side (larger alpha, smaller radius): never a weaker region."""
+    from fractions import Fraction
+
+    from proofs_check._data import parse_result
+    from proofs_check.lmi import region_families
+
+    doc = make_result([spring_chain([1.0])], "position", alpha=0.1)
+    doc["design"]["region"] = {"alpha": literal, "radius": literal}
+    params = dict(region_families(parse_result(doc)))
+    if exact:
+        assert Fraction(params["alpha"]) == literal == Fraction(params["radius"])
+    else:
+        assert Fraction(params["alpha"]) > literal > Fraction(params["radius"])
 
 
 def test_premise_a_limit_above_the_attained_input_is_certified():
