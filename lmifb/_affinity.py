@@ -14,12 +14,13 @@ The rule, bottom-up over each tree (matrices A, B, H, C, D, G, row-major):
 2. ``a + b``, ``a - b``, ``+a``, ``-a`` keep multi-affinity;
 3. ``a * b`` is lifted whole when some coordinate has degree 1 in both factors;
 4. ``a / b``: ``b`` constant -> ``a`` times ``1/b``; otherwise ``1/(b)`` is a lifted atom (key
-   ``"recip:" + ast.dump(b)``) and the node is the product ``a * atom`` (rule 3);
-5. ``a ** 1`` is ``a``, ``a ** 0`` is 1 (literal exponents); any other power that uses an interval
+   ``"recip:"`` and the key of ``b``) and the node is the product ``a * atom`` (rule 3);
+5. ``a ** 1`` is ``a``, ``a ** 0`` is 1 (integer literal exponents); any other power that uses an interval
    parameter is lifted whole;
 6. ``sqrt sin cos exp`` of a non-constant argument are lifted whole.
 
-Atoms are keyed by ``ast.dump`` of their sub-tree, so ``ks/Ms``, ``bs/Ms`` and ``1/Ms`` share the atom
+Atoms are keyed by ``ast.dump`` of their sub-tree and the exact decimal each of its float literals
+spells (two decimals with one double are two atoms), so ``ks/Ms``, ``bs/Ms`` and ``1/Ms`` share the atom
 ``1/(Ms)``. A lifted sub-tree is taken whole: atoms do not nest. Coordinates are the interval parameters
 that still occur outside atoms (declaration order), then the atoms that occur in the transformed entries,
 in the order they were created by the bottom-up walk (an atom created inside a product that was later
@@ -31,6 +32,7 @@ from __future__ import annotations
 import ast
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
 
 from . import _interval
 from ._expr import MAX_MAGNITUDE, Expression, ExpressionError, evaluate_node, names_in
@@ -97,8 +99,27 @@ class _Names:
         return found
 
 
-def _literal(node: ast.AST, value: float) -> bool:
-    return isinstance(node, ast.Constant) and not isinstance(node.value, bool) and node.value == value
+def _literal(node: ast.AST, value: int) -> bool:
+    """An integer literal equal to ``value``: ``1.0000000000000001`` is the double 1.0 but another
+    exponent (proofs_check reads only integer exponents as exact)."""
+    return isinstance(node, ast.Constant) and type(node.value) is int and node.value == value
+
+
+def _spelled(text: str) -> str:
+    """The decimal a float literal spells, normalized exactly (digits without leading or trailing
+    zeros, and the exponent): ``0.10`` and ``1e-1`` agree, ``1e17`` and ``1.00000000000000001e17``
+    (one double) do not. No power of ten is formed, so a huge exponent costs nothing."""
+    try:
+        sign, digits, exponent = Decimal(text).as_tuple()
+    except (InvalidOperation, ValueError):
+        return text
+    if not isinstance(exponent, int):
+        return text
+    body = "".join(str(d) for d in digits).lstrip("0")
+    if not body:
+        return "0"
+    trimmed = body.rstrip("0")
+    return ("-" if sign else "") + trimmed + "e" + str(exponent + len(body) - len(trimmed))
 
 
 class _Analysis:
@@ -109,7 +130,16 @@ class _Analysis:
         self.fixed = dict(fixed)
         self.atoms: dict[str, Atom] = {}
         self.where = "$"
+        self.source = ""           # the stripped text of the entry being walked (ast positions)
         self.names = _Names()      # the trees outlive the walk, so node ids are not reused
+
+    def key(self, node: ast.AST) -> str:
+        """An atom's key: ``ast.dump`` of its sub-tree (which holds a float literal only as its double)
+        and the exact decimal of each float literal in it, in walk order."""
+        spelled = [_spelled(ast.get_source_segment(self.source, sub) or repr(sub.value))
+                   for sub in ast.walk(node)
+                   if isinstance(sub, ast.Constant) and type(sub.value) is float]
+        return ast.dump(node) + ("|" + ",".join(spelled) if spelled else "")
 
     def depends(self, node: ast.AST) -> bool:
         return bool(self.names(node) & self.interval)
@@ -152,7 +182,7 @@ class _Analysis:
             if c == 0.0:
                 raise ExpressionError(f"division by zero: {ast.unparse(node.right)} = 0")
             return _Form(a.variables, lambda env: a.fn(env) / c)
-        key = "recip:" + ast.dump(node.right)
+        key = "recip:" + self.key(node.right)
         if key not in self.atoms:
             self.atoms[key] = Atom(key, node.right, True, f"1/({ast.unparse(node.right)})", self.where)
         return self._product(node, a, _variable(key))
@@ -165,7 +195,7 @@ class _Analysis:
         return self._lift(node)
 
     def _lift(self, node: ast.AST) -> _Form:
-        key = ast.dump(node)
+        key = self.key(node)
         if key not in self.atoms:
             self.atoms[key] = Atom(key, node, False, ast.unparse(node), self.where)
         return _variable(key)
@@ -194,6 +224,7 @@ def lift_plant(compiled: Mapping[str, list[list[Expression | float]]], interval:
             entries[key].append([])
             for j, entry in enumerate(row):
                 walk.where = _entry_path(key, i, j)
+                walk.source = "" if isinstance(entry, float) else entry.source.strip()
                 try:
                     form = _constant(entry) if isinstance(entry, float) else walk.form(entry.tree)
                 except ExpressionError as exc:

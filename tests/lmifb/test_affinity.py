@@ -119,7 +119,10 @@ def test_one_atom_for_every_division_by_the_same_denominator() -> None:
     ({"A10": "p/(1+p)"}, ["p", "1/(1 + p)"]),                     # a product with its own coordinate
     ({"A10": "p**1*q"}, ["p", "q"]),                               # literal exponent 1
     ({"A10": "p**0*q"}, ["q"]),                                    # literal exponent 0
-    ({"A10": "p**1.0"}, ["p"]),
+    ({"A10": "p**1.0"}, ["p ** 1.0"]),                             # a float exponent is lifted, as in proofs_check
+    ({"A10": "sin(1e17*p) - sin(1.00000000000000001e17*p)"},     # one double, two decimals: two atoms
+     ["sin(1e+17 * p)", "sin(1e+17 * p)'"]),
+    ({"A10": "sin(0.10*p) - sin(1e-1*p)"}, ["sin(0.1 * p)"]),     # one decimal spelled twice: one atom
     ({"A10": "p**(2-1)"}, ["p ** (2 - 1)"]),                       # not a literal: lifted
     ({"A10": "2**p"}, ["2 ** p"]),
     ({"A10": "sin(1/p)"}, ["sin(1 / p)"]),                         # taken whole: no nested atom
