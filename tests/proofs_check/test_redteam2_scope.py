@@ -89,6 +89,7 @@ def _run_design(tmp_path: Path, a21: str) -> tuple[int, dict]:
     design.pop("simulations")
     design["name"] = "rt2-exponent-literal"
     design["plant"]["A"][1][0] = a21
+    tmp_path.mkdir(parents=True, exist_ok=True)
     path = tmp_path / "design.json"
     path.write_text(json.dumps(design), encoding="utf-8")
     out = tmp_path / "out"
@@ -108,17 +109,28 @@ def _a21_exponent(m: str, scale: int) -> Fraction:
 
 
 def test_exponent_literal_that_rounds_to_one(tmp_path: Path) -> None:
-    rc, out = _run_design(tmp_path, "-g/l + 1e21*(m - m**1.0000000000000001)")
-    results = out["results"]
-    c = results["controller"]
+    """The designer lifts ``m**1.0000000000000001`` as the checker does (it used to read it as ``m``
+    and design the pendulum), so the design is not certified; and the checker, given the certified
+    pendulum's results with the expression replaced, refuses them: the stored controller does not
+    hold the decimal plant."""
+    from proofs_check import Verdict, verify
+
+    expr = "-g/l + 1e21*(m - m**1.0000000000000001)"
     a21 = _a21_exponent("0.1", 10 ** 21)        # about +2.3e4: an open-loop pole near +150
     assert a21 > 1000
+    rc, out = _run_design(tmp_path / "decimal", expr)
+    assert rc != 0 and "NOT CERTIFIED" in out["stdout"], out["stdout"]
+    rc, out = _run_design(tmp_path / "integer", "-g/l + 1e21*(m - m**1)")
+    results = out["results"]
+    assert rc == 0 and "CERTIFIED" in out["stdout"]
+    c = results["controller"]
     B2 = 1 / (Fraction("0.1") * Fraction("0.25"))
     Ac, Bc, Cc, Dc = (Fraction(c[k][0][0]) for k in ("Ac", "Bc", "Cc", "Dc"))
     loop = np.array([[0.0, 1.0, 0.0], [float(a21), float(B2 * Dc), float(B2 * Cc)],
                      [0.0, float(Bc), float(Ac)]])
     assert np.max(np.linalg.eigvals(loop).real) > 1.0      # m = 0.1 is inside the box [0.09, 0.11]
-    assert rc != 0, out["stdout"]
+    results["plant"]["parametric"]["expressions"]["A"][1][0] = expr
+    assert verify(results).verdict is not Verdict.CERTIFIED
 
 
 def test_exponent_literal_integer_one_is_exact(tmp_path: Path) -> None:
