@@ -5,8 +5,8 @@ Equation numbers refer to the paper cited in README.md. Registered through the `
 
     pytest --lmifb designs/ --junitxml=lmifb.xml
 
-collects every ``*.json`` file under ``designs/`` whose text names the schema ``lmifb/design/v1`` as one
-test item. The item runs what ``lmifb-verify`` runs (design or audit, the design file's simulations,
+collects every ``*.json`` file under ``designs/`` whose JSON value has ``"schema": "lmifb/design/v1"`` as
+one test item (in every subfolder, also those pytest's ``norecursedirs`` names, such as ``build``). The item runs what ``lmifb-verify`` runs (design or audit, the design file's simulations,
 ``proofs_check``; no files are written) and
 
 * passes when the verdict is ``certified``;
@@ -59,6 +59,29 @@ _ROOTS = pytest.StashKey[list[Path]]()
 
 def _under(path: Path, root: Path) -> bool:
     return path == root or root in path.parents
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """Enter every folder under an ``--lmifb`` root, also those pytest's ``norecursedirs`` names
+    (``build``, ``dist``, ``.*``, ...): a design in ``designs/build/`` is a design like any other, and a
+    gate that skipped it would pass while ``lmifb-verify`` refuses it. What ``--ignore`` /
+    ``--ignore-glob`` name, ``__pycache__`` and virtual environments are left to pytest's own rule."""
+    import fnmatch
+
+    roots = config.stash.get(_ROOTS, [])
+    if not roots or collection_path.name == "__pycache__" or not collection_path.is_dir():
+        return None
+    path = collection_path.resolve()
+    if not any(_under(path, r) for r in roots):
+        return None
+    ignored = [Path(x).resolve() for x in config.getoption("ignore") or []]
+    globs = [str(Path(x).resolve()) for x in config.getoption("ignore_glob") or []]
+    if any(_under(path, i) for i in ignored) or any(fnmatch.fnmatch(str(path), g) for g in globs):
+        return None
+    if (path / "pyvenv.cfg").is_file() or (path / "conda-meta" / "history").is_file():
+        return None
+    return False
 
 
 def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:

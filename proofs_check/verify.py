@@ -61,6 +61,40 @@ def _hinf(data: ResultData) -> list[Check]:
     return check_hinf([(c.A, c.H, c.C, c.G) for c in loops], gamma)
 
 
+def _hinf_realized(data: ResultData) -> list[Check]:
+    """``hinf.realized.v*`` (and their ``-grid`` twins): the H-infinity norm of the *implemented* loop --
+    the plant at every vertex wired to the stored ``Ac, Bc, Cc, Dc`` -- is below the claimed gamma, as
+    ``poles.realized`` proves its eigenvalues. The design loop's checks prove the gain K; the stored
+    controller is compared with K's change of variables only within rounding-derived thresholds, and
+    for an ill-conditioned gain a controller inside them can realize a norm above gamma (fifth red
+    team). Not run when the realization carries the omega = integral-of-w states (position feedback
+    with E != 0): their exact integrators cancel from w -> z only in exact arithmetic, and that loop's
+    norm is covered by the equivalence family alone (docs/proofs.md)."""
+    from .equivalence import expected_controller, realized_loop, stored_controller
+    from .hinf import check_hinf
+
+    gamma = data.gamma
+    if gamma is None and data.mu is not None:
+        gamma = math.sqrt(data.mu)
+    if gamma is None:
+        return []
+    try:
+        c = stored_controller(data, {k: v.shape for k, v in expected_controller(data).items()})
+    except np.linalg.LinAlgError:
+        return []
+    if isinstance(c, str):
+        return []                      # equivalence.realization fails and says why
+    size = data.n + c["Ac"].shape[0]
+    loops = []
+    with np.errstate(invalid="ignore", over="ignore"):
+        for v in data.vertices:
+            A, H, C, G = realized_loop(data, v, c)
+            if A.shape[0] != size:     # omega states: see the docstring
+                return []
+            loops.append((A, H, C, G))
+    return check_hinf(loops, gamma, label_prefix="hinf.realized")
+
+
 def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str, Callable]]:
     from . import equivalence, hinf_grid, limits, lmi, poles
     families: list[tuple[str, Callable]] = [
@@ -78,6 +112,7 @@ def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str
         ("poles-grid", lambda: poles.check_poles_grid(data, grid_points)),
         ("poles-box", lambda: poles.check_poles_box(data)),
         ("hinf", lambda: _hinf(data)),
+        ("hinf", lambda: _hinf_realized(data)),
         ("hinf-grid", lambda: hinf_grid.check_hinf_grid(data)),
         ("equivalence", lambda: equivalence.check_equivalence(data)),
         ("limits", lambda: limits.check_limits(data)),

@@ -7,6 +7,7 @@ the command line: the pytest plugin :mod:`lmifb.pytest_plugin` turns its verdict
 
 from __future__ import annotations
 
+import json
 import os
 from typing import Any
 
@@ -20,16 +21,34 @@ DESIGN_MARK = "lmifb/design/v1"
 
 
 def is_design_file(path: str | os.PathLike[str]) -> bool:
-    """A ``.json`` file that names the design schema (``"schema": "lmifb/design/v1"``) in its text; a
-    file that names it but is not valid JSON is a design file too (and fails with the parse error)."""
+    """A ``.json`` file whose top-level object has ``"schema": "lmifb/design/v1"`` -- decided on the
+    parsed JSON, so an escaped spelling (``"lmifb\\/design\\/v1"``) or a schema key far into a large file
+    counts -- or whose text names the schema literally (a file that does but is not valid JSON, or is
+    too large to read, is a design file too, and fails with the error ``lmifb-verify`` gives)."""
     if not os.fspath(path).endswith(".json"):
         return False
     try:
         with open(path, "rb") as fh:
-            head = fh.read(1_000_000)
+            data = fh.read(_SNIFF_BYTES + 1)
     except OSError:
         return False
-    return DESIGN_MARK.encode() in head
+    if DESIGN_MARK.encode() in data:
+        return True
+    if len(data) > _SNIFF_BYTES:
+        return False
+    try:
+        top = json.loads(data.decode("utf-8"), object_pairs_hook=_Pairs)
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        return False
+    # every "schema" key of the top-level object (a duplicate key is refused by lmifb-verify)
+    return isinstance(top, _Pairs) and any(k == "schema" and v == DESIGN_MARK for k, v in top)
+
+
+class _Pairs(list):
+    """A JSON object as its list of (key, value) pairs, duplicates kept."""
+
+
+_SNIFF_BYTES = 64_000_000      # parse at most this much to decide (lmifb-verify reads 5 MB)
 
 
 def check_design(path: str | os.PathLike[str], *, simulate: bool = True, solver: str | None = None,

@@ -345,9 +345,6 @@ def test_premise_the_velocity_design_is_certified_and_its_realized_loop_within_g
     assert verify(doc).verdict is Verdict.CERTIFIED
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: a velocity controller with cond(K3) = 4e6 whose stored Bc is "
-                                       "off by 1.5e-7..3e-7 relative (inside equivalence's tolerance) realizes "
-                                       "||T_wz|| > gamma and is certified; no check bounds the realized loop's norm")
 @pytest.mark.parametrize("kinematics", list(_KINEMATICS))
 def test_a_realized_loop_above_gamma_is_not_certified(kinematics):
     doc = _forged_velocity_design(kinematics)
@@ -356,7 +353,9 @@ def test_a_realized_loop_above_gamma_is_not_certified(kinematics):
     _, w = _ab13dd(A, H, C)
     assert np.all(np.linalg.eigvals(A).real < 0)                   # the realized loop is stable ...
     assert _mp_gain(A, H, C, float(w)) > mpmath.mpf(gamma) * (1 + mpmath.mpf(10) ** -8)   # ... above gamma
-    assert verify(doc).verdict is not Verdict.CERTIFIED
+    cert = verify(doc)
+    assert cert.verdict is not Verdict.CERTIFIED
+    assert any(c.startswith("hinf.realized.v") for c in cert.failed)   # closed by the realized-loop norm
 
 
 def _two_input_limits_document(u_max: list[float]) -> dict:

@@ -5,8 +5,9 @@ Equation numbers refer to the paper cited in README.md. The expectation is indep
 file is a design file when its JSON value has ``"schema": "lmifb/design/v1"`` (``json.loads``), which
 is also what ``lmifb-verify`` reads (it refuses the designs below with exit 2, tested as the premise).
 
-Holes (strict xfails): the plugin decides collection on the raw bytes
-(:func:`lmifb.cli._gate.is_design_file`: the literal text ``lmifb/design/v1`` in the first 1 MB), so
+Holes found by this pass, closed (``is_design_file`` decides on the parsed JSON; the plugin's
+``pytest_ignore_collect`` enters every folder under its roots): the plugin decided collection on the raw
+bytes (:func:`lmifb.cli._gate.is_design_file`: the literal text ``lmifb/design/v1`` in the first 1 MB), so
 
 * a design written with escaped solidus, ``"lmifb\\/design\\/v1"`` (the JSON default of PHP's
   ``json_encode`` and of several Java and JavaScript encoders), and
@@ -14,7 +15,7 @@ Holes (strict xfails): the plugin decides collection on the raw bytes
   ``sort_keys=True``, which puts ``plant`` before ``schema``; here: insignificant whitespace), below the
   5 MB that ``lmifb-verify`` reads,
 
-are silently not collected: ``pytest --lmifb designs/ tests/`` exits 0 while ``lmifb-verify`` refuses
+were silently not collected: ``pytest --lmifb designs/ tests/`` exited 0 while ``lmifb-verify`` refuses
 the very same file (exit 2). Likewise a design in ``designs/build/`` or ``designs/dist/``: pytest's
 default ``norecursedirs`` (``build dist venv node_modules .*`` ...) keeps the plugin from ever seeing
 it, although the README says the gate "collects every design file under designs/". Refuted: the plain
@@ -90,9 +91,6 @@ def test_premise_lmifb_verify_refuses_the_same_design(tmp_path, text):
     assert "$.plant.parameters.k1" in verify.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: pytest --lmifb decides collection on the raw bytes (first "
-                                       "1 MB, literal schema text) and silently skips a design lmifb-verify "
-                                       "refuses: the gate exits 0")
 @pytest.mark.parametrize("text", [_escaped_solidus, _schema_after_one_megabyte],
                          ids=["escaped-solidus", "schema-after-1MB"])
 def test_the_pytest_gate_fails_on_every_design_lmifb_verify_refuses(tmp_path, text):
@@ -101,9 +99,6 @@ def test_the_pytest_gate_fails_on_every_design_lmifb_verify_refuses(tmp_path, te
     assert gate.returncode != 0, gate.stdout
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: pytest --lmifb DIR never enters subfolders that pytest's "
-                                       "default norecursedirs names (build, dist, venv, .*): their designs "
-                                       "are silently not collected and the gate exits 0")
 @pytest.mark.parametrize("folder", ["build", "dist"])
 def test_the_pytest_gate_collects_designs_in_every_subfolder(tmp_path, folder):
     verify, gate = _gate(tmp_path, _plain(), folder)
