@@ -58,7 +58,10 @@ def _hinf_stable(ev: _Evaluator, rtol: float, hint: float = math.nan, first_leve
     """The certified iteration; returns (value, frequency, achieved rtol, iterations, method)."""
     low, s, w, rel = first_level(ev, 0.2 * rtol, hint)
     if low <= 0.0:
-        return 0.0, w, rtol, 0, "trivial"
+        # G = 0 only when B, C and D are zero; a first level of 0 otherwise means it underflowed
+        if not (np.any(ev.B) and np.any(ev.C)) and not np.any(ev.D):
+            return 0.0, w, rtol, 0, "trivial"
+        return 0.0, w, math.inf, 0, "underflow"
     for it in range(1, _MAX_ITERATIONS + 1):
         # The level must clear the computed peak by its own error bound, else the peak itself crosses.
         # Between two doubles near w the peak can rise by about (spacing / half-width)^2 above s.
@@ -115,7 +118,63 @@ def _hinf_norm(A, B, C, D, rtol: float, hint: float = math.nan, first_level=_fir
     Floating-point exceptions are silenced once here (a frequency on a pole gives ``inf``, a flat
     peak a zero curvature): every value that matters is tested for finiteness where it is used."""
     with np.errstate(all="ignore"):
-        return _hinf_norm_of(A, B, C, D, rtol, hint, first_level)
+        A, B, C, D = _as_system(A, B, C, D)
+        f, k, (A, B, C, D) = _normalized(A, B, C, D)
+        try:
+            h = _hinf_norm_of(A, B, C, D, rtol, math.ldexp(hint, -f) if math.isfinite(hint) else hint,
+                              first_level)
+        except (OverflowError, ValueError, ZeroDivisionError):
+            # a float-range failure inside the method: nothing certified (0 is a lower bound)
+            return HinfNorm(0.0, math.nan, False, math.inf, 0, "failed", "undecided")
+        return _rescaled(h, f, k)
+
+
+def _exponent(X: np.ndarray) -> int:
+    """e with max|X| in [2^(e-1), 2^e), 0 for a zero or non-finite X."""
+    top = float(np.max(np.abs(X), initial=0.0))
+    return math.frexp(top)[1] if top > 0.0 and math.isfinite(top) else 0
+
+
+def _exactly(X: np.ndarray, e: int) -> np.ndarray | None:
+    """``X 2^-e`` when that is exact (no entry leaves the normal range), else None."""
+    Y = np.ldexp(X, -e)
+    return Y if np.array_equal(np.ldexp(Y, e), X) else None
+
+
+def _normalized(A, B, C, D):
+    """Exact power-of-two scalings that leave the norm's computation in the middle of the float range:
+    frequency ``s = 2^f s'`` (``A, B -> A 2^-f, B 2^-f``; the norm is the same) and magnitude
+    (``B -> B 2^-b``, ``C -> C 2^-c``, ``D -> D 2^-(b+c)``; the norm scales by ``2^-(b+c)``). An oscillator
+    at 1e140 rad/s squared its entries out of range, and a gain of 1e160 overflowed its first level
+    (fifth red team). A scaling that would not be exact is not made. Returns ``(f, b + c, system)``."""
+    f = _exponent(A)
+    A1, B1 = _exactly(A, f), _exactly(B, f)
+    if A1 is None or B1 is None:
+        f, A1, B1 = 0, A, B
+    b, c = _exponent(B1), _exponent(C)
+    B2, C2, D2 = _exactly(B1, b), _exactly(C, c), _exactly(D, b + c)
+    if B2 is None or C2 is None or D2 is None:
+        return f, 0, (A1, B1, C, D)
+    return f, b + c, (A1, B2, C2, D2)
+
+
+def _rescaled(h: HinfNorm, f: int, k: int) -> HinfNorm:
+    """The result of the normalized system for the given one: the value times ``2^k`` (exact in the
+    normal range; out of it the value is rounded down and nothing more is certified), the frequency
+    times ``2^f``."""
+    import dataclasses
+
+    value, rtol = h.value, h.rtol
+    if math.isfinite(value) and value > 0.0 and k:
+        scaled = math.ldexp(value, k) if k < 2100 else math.inf
+        if not math.isfinite(scaled):
+            value, rtol = float(np.finfo(float).max), math.inf
+        elif scaled < np.finfo(float).tiny:
+            value, rtol = math.nextafter(scaled, 0.0), math.inf
+        else:
+            value = scaled
+    frequency = math.ldexp(h.frequency, f) if math.isfinite(h.frequency) and f else h.frequency
+    return dataclasses.replace(h, value=value, rtol=rtol, frequency=frequency)
 
 
 def _hinf_norm_of(A, B, C, D, rtol: float, hint: float, first_level) -> HinfNorm:

@@ -35,11 +35,11 @@ import math
 import numpy as np
 
 from ._check import Check
-from ._hinf_bracket import HinfNorm, _prepare
+from ._hinf_bracket import HinfNorm, _normalized, _prepare
 from ._hinf_bracket import _hinf_norm as _certified_norm
 from ._hinf_evaluator import _Evaluator
 from ._hinf_hamiltonian import _level_crossings
-from ._hinf_modal import EPS, is_hurwitz, stability
+from ._hinf_modal import EPS, _as_system, is_hurwitz, stability
 from ._hinf_peaks import _best_local_maximum, _first_level, _lower_bound
 from ._hinf_response import evaluation_tolerance, frequency_response, hinf_norm_grid, sigma_max
 
@@ -182,15 +182,23 @@ def _grid_check(i, system, exact, prefix):
     """``hinf-grid``: the grid's best point and one more level test at ``(1 + 100 rtol) value``, both
     as certified lower bounds (:func:`_lower_bound`), must not exceed that certified upper bound."""
     with np.errstate(all="ignore"):
-        return _grid_check_of(i, system, exact, prefix)
+        # the same exact power-of-two normalization as the bracket (frequency 2^f, magnitude 2^k)
+        f, k, normal = _normalized(*_as_system(*system))
+        try:
+            return _grid_check_of(i, normal, exact, prefix, f, k)
+        except (OverflowError, ValueError, ZeroDivisionError) as exc:
+            return Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: grid "
+                                     "lower bound <= Hamiltonian upper bound (self-consistency)",
+                                     math.nan, 4 * EPS, {"reason": f"{type(exc).__name__}: {exc}"})
 
 
-def _grid_check_of(i, system, exact, prefix):
+def _grid_check_of(i, system, exact, prefix, f: int = 0, k: int = 0):
+    """On the normalized ``system`` (``exact`` is of the given one: its value is scaled by 2^-k)."""
     grid = hinf_norm_grid(*system)
     As, Bs, Cs, D, modal = _prepare(*system)
     evaluator = _Evaluator(As, Bs, Cs, D, modal)
     grid_low = _lower_bound(evaluator, grid.frequency)[0]
-    upper = exact.value * (1 + _GRID_SLACK * max(exact.rtol, EPS))
+    upper = math.ldexp(exact.value, -k) * (1 + _GRID_SLACK * max(exact.rtol, EPS))
     found, found_w = 0.0, math.nan
     if upper > 0 and As.shape[0] and Bs.shape[1] and Cs.shape[0]:
         cand = np.unique(np.concatenate([[0.0], _level_crossings(As, Bs, Cs, D, upper)]))
@@ -201,9 +209,12 @@ def _grid_check_of(i, system, exact, prefix):
         margin = (upper - max(grid_low, found)) / upper
     else:
         margin = math.inf if grid.value == 0 else -math.inf
-    gev = {"grid": grid.value, "grid_lower_bound": grid_low, "grid_frequency": grid.frequency,
-           "exact": exact.value, "certified_upper": upper, "level_test_max": found,
-           "level_test_frequency": found_w, "points": grid.iterations}
+    def up(x: float, e: int) -> float:       # back to the given system's units, for the evidence
+        return math.ldexp(x, e) if math.isfinite(x) and e else x
+    gev = {"grid": up(grid.value, k), "grid_lower_bound": up(grid_low, k),
+           "grid_frequency": up(grid.frequency, f), "exact": exact.value,
+           "certified_upper": up(upper, k), "level_test_max": up(found, k),
+           "level_test_frequency": up(found_w, f), "points": grid.iterations}
     return Check.from_margin(
         f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: grid lower bound <= Hamiltonian "
         "upper bound (self-consistency)", margin, 4 * EPS, gev)

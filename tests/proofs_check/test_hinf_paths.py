@@ -204,8 +204,11 @@ def test_a_first_level_beside_the_peak_is_not_taken_for_the_norm(monkeypatch, of
     peak_w = 3.0 * math.sqrt(1 - 2e-8)               # the frequency of the peak, to 1e-16
     calls = []
 
+    from proofs_check._hinf_bracket import _normalized
+    f = _normalized(A, B, C, D)[0]      # the bracket works on s = 2^f s' (an exact frequency scaling)
+
     def beside(ev, want=0.0, hint=math.nan):
-        w = peak_w + offset * half
+        w = math.ldexp(peak_w + offset * half, -f)
         low, s, rel = _hinf_peaks._lower_bound(ev, w, want)
         calls.append(w)
         return low, s, w, rel

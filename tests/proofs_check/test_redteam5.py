@@ -15,7 +15,7 @@ exact rational arithmetic (``fractions``):
 * the realized loop is wired here from the STORED controller matrices (docs/results-format.md); an
   attained ``|T(j w)|`` above gamma (mpmath at AB13DD's peak frequency) proves ``||T||_inf > gamma``.
 
-Holes (strict xfails, found by this pass):
+Holes found by this pass, all closed (what closed each is in brackets at its end):
 
 * Verdict level: velocity feedback with two inputs and ``K3 = [[1, 1], [1, 1 + 1e-6]]`` (cond 4e6),
   ``gamma`` 5e-9 above the design loop's norm (LMI (12) proved). The stored ``Bc`` moved by 1.5e-7 ..
@@ -24,19 +24,22 @@ Holes (strict xfails, found by this pass):
   realized loop whose ``||T_wz||_inf`` is 2.5e-8 .. 2.5e-7 above gamma, and the document is
   CERTIFIED, for ``S = I``, for the quarter-car ``S = [[1, -1], [0, 1]]``, and with ``E != 0``
   (``y_m = [v; w]``). Only the design loop's norm is proved (``lmi``, ``hinf.v*``); the realized loop
-  -- what controller.mat implements -- has its eigenvalues proved (``poles.realized.v*``) but not its
-  norm.
+  -- what controller.mat implements -- had its eigenvalues proved (``poles.realized.v*``) but not its
+  norm [``hinf.realized.v*``: the implemented loop's own certified norm and its grid twin].
 * ``hinf_norm`` returns a bracket ``[value, (1 + rtol) value]`` that does not contain the norm of an
   oscillator at 1e+-140 rad/s (relative error 5e-6 .. 1.2e-3 against rtol = 1e-9), and ``[0, 0]``
   (method "trivial") for ``1e160 / (s + 1)`` and ``1e-180 / (s + 1)``: sigma_max^2 overflows or
   underflows and a first level ``<= 0`` is taken as the zero system (``1e-160 / (s + 1)``, in the
   subnormal range, gets ``[9.99994e-161, 9.99994e-161 (1 + 1e-9)]``). ``check_hinf`` then passes
   ``hinf.v1: ||T_wz||_inf < gamma`` for a gamma below the norm. Its twin ``hinf-grid.v1`` fails on
-  every such loop tried, so the family (and the verdict) is not green -- tested below as refuted.
+  every such loop tried, so the family (and the verdict) was not green -- tested below [the bracket
+  and the grid twin work on the system scaled exactly by powers of two in frequency and magnitude; a
+  first level of 0 certifies 0 only for B = 0 or C = 0 with D = 0].
 * ``hinf_norm`` raises (``OverflowError`` / ``ValueError: math domain error``) a little further out
   (an oscillator at 1e+-160 rad/s, ``1 / (s + 1e160)``) instead of returning an uncertified bracket;
   :func:`proofs_check.verify` guards the family into an inconclusive check, other callers
-  (``lmifb analyze``'s worst-case search) get the traceback.
+  (``lmifb analyze``'s worst-case search) get the traceback [the scaling, and a float-range failure
+  inside the method returns an uncertified bracket: value 0, rtol inf, stability undecided].
 
 Refuted (passing tests): hard systems inside the range (non-minimal realizations with a hidden mode
 at the peak, repeated singular values with and without D, a supremum at infinity that is never
@@ -98,8 +101,6 @@ def test_premise_the_oscillator_norm_is_bracketed_inside_the_range(w):
     assert _bracket_contains(system, _oscillator_norm(system[0]))
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: hinf_norm's certified bracket misses the norm of an "
-                                       "oscillator at 1e+-140 rad/s (sigma_max evaluated with lost digits)")
 @pytest.mark.parametrize("w", [1e140, 1e150, 1e-140, 1e-150])
 def test_the_bracket_of_an_oscillator_at_the_end_of_the_range_contains_its_norm(w):
     system = _oscillator(w)
@@ -113,8 +114,6 @@ def test_premise_a_large_or_small_gain_is_bracketed(b):
     assert _bracket_contains(_first_order(b, b), Fraction(b) * Fraction(b))
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: hinf_norm certifies [0, 0] ('trivial') for 1e160/(s+1) and "
-                                       "1e-180/(s+1): an overflowed or underflowed first level is taken as G = 0")
 @pytest.mark.parametrize("b", [1e80, 1e-80, 1e-90])
 def test_a_gain_whose_square_leaves_the_range_is_not_bracketed_at_zero(b):
     assert _bracket_contains(_first_order(b, b), Fraction(b) * Fraction(b))
@@ -131,8 +130,6 @@ _BELOW_TRUE = [(_oscillator(1e140), 4.99999), (_oscillator(1e-150), 4.99999),
                (_first_order(1e80, 1e80), 1.0)]
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: hinf.v1 passes '||T_wz||_inf < gamma' for a gamma below the "
-                                       "norm of a loop at the end of the binary64 range")
 @pytest.mark.parametrize("system, gamma", _BELOW_TRUE)
 def test_hinf_check_never_passes_a_gamma_below_the_norm(system, gamma):
     true = (_oscillator_norm(system[0]) if system[0].shape == (2, 2) else
@@ -150,9 +147,6 @@ def test_the_family_is_not_green_on_those_loops(system, gamma):
     assert not all(c.status is Status.PASS for c in checks)
 
 
-@pytest.mark.xfail(strict=True, raises=(OverflowError, ValueError),
-                   reason="HOLE (robustness): hinf_norm raises OverflowError / ValueError on an "
-                          "oscillator at 1e+-160 rad/s or 1/(s + 1e160) instead of an uncertified bracket")
 @pytest.mark.parametrize("system", [_oscillator(1e160), _oscillator(1e-160),
                                     (np.array([[-1e160]]), np.array([[1.0]]), np.array([[1.0]]),
                                      np.zeros((1, 1)))], ids=["osc-1e160", "osc-1e-160", "pole-1e160"])
