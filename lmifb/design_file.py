@@ -187,11 +187,28 @@ def _scope(doc: Mapping[str, Any]) -> Scope:
     return Scope.POLYTOPE
 
 
+def _fits_binary64(value: int) -> bool:
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
+
+
 def _build_spec(doc: dict[str, Any]) -> DesignSpec:
     max_vertices = int(doc.get("max_vertices", DEFAULT_MAX_VERTICES))
     plant = build_plant(doc["plant"], doc.get("output"), _scope(doc), max_vertices)
-    region = Region(**{k: (None if v is None else float(v)) for k, v in (doc.get("region") or {}).items()})
-    problems = region.problems()
+    raw_region = doc.get("region") or {}
+    too_large = [k for k, v in raw_region.items() if type(v) is int and not _fits_binary64(v)]
+    region = Region(**{k: (None if v is None or k in too_large else float(v)) for k, v in raw_region.items()})
+    problems = region.problems() + [(f"$.region.{k}", "is too large for binary64") for k in too_large]
+    lo, hi = raw_region.get("alpha"), raw_region.get("radius")
+    if (type(lo) is int and type(hi) is int and lo < hi and float(lo) >= float(hi)):
+        # 9007199254740992 < 9007199254740993, one double: the region is not empty, but the design
+        # works in binary64 and cannot tell its two bounds apart (an honest refusal, not "empty")
+        problems = [p for p in problems if not p[1].startswith("empty region")]
+        problems.append(("$.region", f"alpha = {lo} and radius = {hi} are one binary64 number: the "
+                                     "region is narrower than the design's arithmetic resolves there"))
     feedback = Feedback(doc["feedback"])
     has_hinf_data = plant.p > 0 and plant.ny > 0
     objective = Objective(doc.get("objective") or ("hinf" if has_hinf_data else "min-gain"))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -87,6 +88,19 @@ class ResultData:
         return self.n if self.feedback == "state" else self.n + self.m
 
 
+def same_number(x: Any, y: Any) -> bool:
+    """Two JSON numbers are the same literal value: exact comparison (an int with a float too), the
+    sign of a zero included; anything that is not an int or a finite float is never the same."""
+    def key(v: Any) -> tuple[Fraction, float] | None:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return None
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return Fraction(v), math.copysign(1.0, v) if isinstance(v, float) else 1.0
+    kx, ky = key(x), key(y)
+    return kx is not None and kx == ky
+
+
 def _opt_float(value: Any, where: str) -> float | None:
     if value is None:
         return None
@@ -94,6 +108,8 @@ def _opt_float(value: Any, where: str) -> float | None:
         x = float(value)
     except (TypeError, ValueError):
         raise ResultFormatError(f"{where}: not a number") from None
+    except OverflowError:
+        raise ResultFormatError(f"{where}: too large for binary64") from None
     if not math.isfinite(x):
         raise ResultFormatError(f"{where}: not finite")
     return x

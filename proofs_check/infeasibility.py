@@ -80,9 +80,22 @@ def _allowed_families(doc: dict[str, Any]) -> set[str]:
     out = {f for f, key in (("alpha", "alpha"), ("radius", "radius"), ("theta", "theta_deg"))
            if region.get(key) is not None}
     alpha = region.get("alpha")
-    if doc.get("objective") == "hinf" or (alpha is not None and float(alpha) >= 0) or "theta" in out:
+    if doc.get("objective") == "hinf" or _surely_nonnegative(alpha) or "theta" in out:
         out.add("stability")
     return out
+
+
+def _surely_nonnegative(alpha: Any) -> bool:
+    """Every real the literal can name is >= 0, so the decay LMI implies stability (He W < 0): an
+    integer >= 0, a positive float, or +0.0. A -0.0 may stand for a negative decimal (``-1e-400``),
+    whose decay LMI ``He W + 2 alpha X < 0`` does not impose stability (sixth red team)."""
+    if isinstance(alpha, bool) or alpha is None:
+        return False
+    if isinstance(alpha, int):
+        return alpha >= 0
+    if isinstance(alpha, float):
+        return alpha > 0 or (alpha == 0 and math.copysign(1.0, alpha) > 0)
+    return False
 
 
 def _exact_or(value: Any, toward: float) -> Fraction:

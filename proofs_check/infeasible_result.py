@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from ._check import Certificate, Check, Status, Verdict
-from ._data import ResultFormatError
+from ._data import ResultFormatError, same_number
 from ._interval import Interval
 from .infeasibility import check_infeasibility
 
@@ -51,12 +51,15 @@ ROUNDED = ("the LMIs at the rounded corner plants are infeasible (dual certifica
 
 
 def _same_region(a: dict[str, Any] | None, b: dict[str, Any] | None) -> bool:
+    """The two regions are written with the same numbers, compared exactly: 9007199254740992 and
+    9007199254740993 are one double but two radii (a certificate for the smaller disk says nothing
+    of the larger; sixth red team), and -0.0 is not 0 (it may stand for a negative decimal)."""
     a, b = a or {}, b or {}
     for key in _REGION_KEYS:
         x, y = a.get(key), b.get(key)
         if (x is None) != (y is None):
             return False
-        if x is not None and y is not None and float(x) != float(y):
+        if x is not None and y is not None and not same_number(x, y):
             return False
     return True
 
@@ -313,6 +316,37 @@ def _exact_corners(stored: list[Any], scope: Any) -> Check:
                  margin=math.nan, tolerance=0.0, evidence={"reason": reason})
 
 
+def _check_regions(doc: dict[str, Any]) -> None:
+    """Every region of the document (the design's, the certificate's, each probe's) holds null or
+    finite JSON numbers that binary64 can hold: 10**400 is a format error naming the field, not an
+    OverflowError deep in a comparison (sixth red team)."""
+    cert = (doc.get("infeasibility") or {}).get("dual_certificate")
+    probes = (doc.get("diagnosis") or {}).get("probes") if isinstance(doc.get("diagnosis"), dict) else None
+    places = [("$.design.region", (doc.get("design") or {}).get("region"))]
+    if isinstance(cert, dict):
+        places.append(("$.infeasibility.dual_certificate.region", cert.get("region")))
+    for i, probe in enumerate(probes if isinstance(probes, list) else []):
+        if isinstance(probe, dict):
+            places.append((f"$.diagnosis.probes[{i}].region", probe.get("region")))
+    for where, region in places:
+        if region is None:
+            continue
+        if not isinstance(region, dict):
+            raise ResultFormatError(f"{where}: expected a JSON object")
+        for key in _REGION_KEYS:
+            value = region.get(key)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ResultFormatError(f"{where}.{key}: not a number")
+            try:
+                finite = math.isfinite(float(value))
+            except OverflowError:
+                finite = False
+            if not finite:
+                raise ResultFormatError(f"{where}.{key}: not a finite binary64 number")
+
+
 def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
     """The certificate of an ``lmifb/infeasible/v1`` document (module docstring); with ``design``
     (the parsed design.json), also that the document was made from it.
@@ -328,6 +362,7 @@ def verify_infeasible(doc: dict[str, Any], design: Any = None) -> Certificate:
     for key in ("design", "plant", "infeasibility"):
         if not isinstance(doc.get(key), dict):
             raise ResultFormatError(f"$.{key}: missing")
+    _check_regions(doc)
     bound, statement = _design_checks(doc, design) if design is not None else ([], None)
     if any(c.status is Status.FAIL for c in bound):
         # not this design's document: nothing it contains is proved for the design (and not tried)

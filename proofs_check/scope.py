@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ._check import Check
-from ._data import ResultData, Vertex
+from ._data import ResultData, Vertex, same_number
 from ._expr import ExpressionError, parse_expression
 from ._interval import Interval, IntervalError
 from ._lifting import Lifter, coordinates_used, enclose, evaluate_tree, names_used
@@ -375,9 +375,11 @@ def _binding(data: ResultData, design: Mapping[str, Any]) -> Check:
     if design.get("feedback", data.feedback) != data.feedback:
         problems.append(f"feedback {design.get('feedback')!r} vs stored {data.feedback!r}")
     region = design.get("region") or {}
+    stated = (data.raw.get("design") or {}).get("region") or {}
     for key in ("alpha", "radius", "theta_deg"):
-        want, got = region.get(key), getattr(data.region, key)
-        if (want is None) != (got is None) or (want is not None and float(want) != got):
+        # the literals, compared exactly (2^53 and 2^53 + 1 are one double but two regions)
+        want, got = region.get(key), stated.get(key)
+        if (want is None) != (got is None) or (want is not None and not same_number(want, got)):
             problems.append(f"region.{key} {want!r} vs stored {got!r}")
     problems += _binding_names(data, design) + _binding_limits(data, design)
     objective = design_objective(design)

@@ -117,8 +117,13 @@ def gamma_words(result: dict[str, Any], explain: bool = False) -> str:
            else " (velocity feedback: open-loop DC gain)")
     floor_words = f"; structural floor γ ≥ {number(floor, 4)}{why}" if floor is not None else ""
     if lmi.get("gamma") is not None or lmi.get("mu") is not None:
+        # a bound only when the checker proved the design (as the console's "guaranteed" / "claimed
+        # (NOT proved)"): a refuted or undecided gamma is the designer's claim, and says so
+        verdict = (result.get("certificate") or {}).get("verdict")
+        kind = ("designed bound, Theorem 1" if verdict == "certified" else
+                f"claimed, NOT proved: the verdict is {verdict or 'missing'}")
         return (f"γ = {number(lmi.get('gamma'))}   (μ = γ² = {number(lmi.get('mu'))}; "
-                f"designed bound, Theorem 1){floor_words}")
+                f"{kind}){floor_words}")
     audit = figures.audit_gamma(result)
     if audit is not None:
         return (f"γ = {number(audit)} certified for the given gain (check lyapunov.hinf: bounded "

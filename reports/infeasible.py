@@ -139,23 +139,32 @@ def bracket_rows(doc: dict[str, Any]) -> list[dict[str, str]]:
             "infeasible": _end_words(b, "infeasible", checks)
             + ("" if b.get("undecided_value") is None else
                f"; undecided at {b['undecided_value']:.6g}"),
-            "advice": _bracket_advice(b)})
+            "advice": _bracket_advice(b, checks)})
     return rows
 
 
-def _bracket_advice(b: dict[str, Any]) -> str:
+def _bracket_advice(b: dict[str, Any], checks: dict[str, dict[str, Any]]) -> str:
     name = _PARAM.get(b["parameter"], b["parameter"])
     ok, bad = b.get("feasible_value"), b.get("infeasible_value")
     if ok is None:
         why = b.get("note") or f"no feasible {name} was found with the other constraints kept"
         return f"{why}: relaxing {name} alone does not help; relax the others"
+    cid = f"diagnosis.bracket:{b.get('parameter')}"
+    status = (checks.get(cid) or {}).get("status")
+    if status != "pass":      # the printed values are not those of the probes behind them
+        return (f"no advice on {name}: the bisection's values are not bound to its probes "
+                f"({cid} {status or 'missing'})")
+    end = b.get("infeasible")
+    proved = end is not None and _finding(end, checks)[0].startswith("INFEASIBLE — proved")
+    how = "" if proved else ", per solver, not proved"
     if b["parameter"] == "alpha":
-        tail = "" if bad is None else f" (infeasible at {bad:.6g})"
+        tail = "" if bad is None else f" (infeasible at {bad:.6g}{how})"
         if b.get("undecided_value") is not None:
             tail += f"; the solver could not decide at {b['undecided_value']:.6g}"
         return f"largest feasible alpha in [{ok:.6g}, {_value(b, 'infeasible')}]; relax alpha to ≤ {ok:.6g}{tail}"
-    tail = "" if b.get("undecided_value") is None else \
-        f"; the solver could not decide at {b['undecided_value']:.6g}"
+    tail = "" if bad is None else f" (infeasible at {bad:.6g}{how})"
+    if b.get("undecided_value") is not None:
+        tail += f"; the solver could not decide at {b['undecided_value']:.6g}"
     return f"smallest feasible r in [{_value(b, 'infeasible')}, {ok:.6g}]; relax r to ≥ {ok:.6g}{tail}"
 
 
@@ -180,7 +189,7 @@ def advice(doc: dict[str, Any]) -> list[str]:
     if per_vertex and full.get("finding") != "feasible" and all(p.get("finding") == "feasible" for p in per_vertex):
         out.append("each vertex alone is feasible: no common Lyapunov matrix exists over the vertices "
                    "(the uncertainty is too wide for these constraints; narrow it, or relax them)")
-    out += [_bracket_advice(b) for b in diag.get("brackets") or []]
+    out += [_bracket_advice(b, _checks(doc)) for b in diag.get("brackets") or []]
     if not diag.get("complete", True):
         out.append(f"the diagnosis stopped at its time budget ({diag.get('time_s', 0):.1f} s); some probes are missing")
     return out

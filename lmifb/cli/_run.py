@@ -378,10 +378,11 @@ def run_reverify(args: Any) -> int:
         design = read_json_file(args.design) if getattr(args, "design", None) else None
         if _infeasible_doc.is_infeasible_document(doc):
             return _infeasible.reverify(args, doc, design)
-        cert = proofs_check.verify(doc, design=design).to_json()
+        checked = _with_bound_traces(doc, args.results)
+        cert = proofs_check.verify(checked, design=design).to_json()
     except DesignFileError as exc:
         return _input_error(exc, args.results)
-    except proofs_check.ResultFormatError as exc:
+    except (proofs_check.ResultFormatError, _TracesUnavailable) as exc:
         _log(f"{args.results}: {exc}")
         return exit_code(Outcome.BAD_INPUT)
     code = exit_code(cert["verdict"])
@@ -391,6 +392,28 @@ def run_reverify(args: Any) -> int:
     else:
         print(summary(doc, cert, None))
     return code
+
+
+class _TracesUnavailable(ValueError):
+    """The simulations' traces named by results.json are missing or are not the recorded ones."""
+
+
+def _with_bound_traces(doc: dict[str, Any], results: str | Path) -> dict[str, Any]:
+    """``doc`` with the traces of its simulations.npz attached, so that proofs_check re-derives the
+    runs' peaks from the recorded series instead of reading the stored metrics (which anyone can
+    edit; the npz is bound by its sha256). A referenced file that is absent is refused: the stored
+    simulations could then not be re-checked."""
+    from reports.traces import TracesError, attach_traces, trace_reference
+
+    ref = trace_reference(doc)
+    try:
+        out = attach_traces(doc, Path(results).parent)
+    except TracesError as exc:
+        raise _TracesUnavailable(str(exc)) from None
+    if ref is not None and out is doc:
+        raise _TracesUnavailable(f"{ref.get('file')}: the traces file results.json names is missing "
+                                 "beside it, so its simulations cannot be re-checked")
+    return out
 
 
 def run_report(args: Any) -> int:
@@ -406,10 +429,11 @@ def run_report(args: Any) -> int:
         proofs_check.parse_result(doc)          # a malformed document is bad input, not a crash
         if getattr(args, "stored", False) and doc.get("certificate") is not None:
             doc["certificate"] = dict(doc["certificate"], reverified=False)
-        else:                                   # a verdict is rendered only after re-deriving it
+        else:                                   # a verdict is rendered only after re-deriving it,
+            checked = _with_bound_traces(doc, args.results)    # from the recorded traces
             with Progress.for_args(args).stage("re-verifying with proofs_check"):
-                doc["certificate"] = certify(doc)
-    except proofs_check.ResultFormatError as exc:
+                doc["certificate"] = certify(checked)
+    except (proofs_check.ResultFormatError, _TracesUnavailable) as exc:
         _log(f"{args.results}: {exc}")
         return exit_code(Outcome.BAD_INPUT)
     from reports.traces import TracesError, attach_traces

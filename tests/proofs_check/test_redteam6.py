@@ -8,8 +8,13 @@ a feasible design by an explicit (X, M) whose LMI blocks (14)-(15) are checked n
 exact rational arithmetic (pivots of a Cholesky factorization of -L in Fractions), or by a cvxpy point
 checked with numpy eigenvalues far from the margin.
 
-Refuted attacks are ordinary tests. Holes are ``xfail(strict=True)`` with a ``HOLE:`` reason and a
-premise test that passes.
+Refuted attacks are ordinary tests. The holes this pass found (the sections headed HOLE below) were
+strict xfails and are closed: regions are bound by exact comparison of their literals
+(``infeasible_result.same_number``; also the design file's binding in ``scope``), a -0.0 alpha no
+longer implies stability (``infeasibility._surely_nonnegative``), the advice names no bracket value
+the checker did not bind (``reports/infeasible._bracket_advice``), a region number binary64 cannot hold
+is a format error (``infeasible_result._check_regions``), and ``lmifb-verify`` refuses a region whose
+two integer bounds are one double with a true message (``lmifb/design_file.py``).
 """
 
 from __future__ import annotations
@@ -212,8 +217,6 @@ def test_premise_the_sliver_certificate_is_genuine_for_the_region_it_names(genui
     assert verify_infeasible(doc).verdict is Verdict.NOT_CERTIFIED
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: certificate radius 2^53 bound to design radius 2^53+1 via float(); "
-                   "a feasible design is proved infeasible")
 def test_a_certificate_for_a_smaller_integer_radius_does_not_prove_the_design(genuine, tmp_path):
     doc, _ = _sliver_doc(genuine[0])
     verdict = verify_infeasible(doc).verdict                           # the Python API, no design file
@@ -221,16 +224,12 @@ def test_a_certificate_for_a_smaller_integer_radius_does_not_prove_the_design(ge
     assert verdict is Verdict.INCONCLUSIVE and res.code == 3 and "INFEASIBLE — proved" not in res.out, res.out
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: the same float() binding with the design file: "
-                   "lmifb verify --design exits 1 'INFEASIBLE — proved' for a feasible design")
 def test_the_design_file_binding_does_not_admit_the_smaller_radius(genuine, tmp_path):
     doc, design = _sliver_doc(genuine[0])
     cert = verify_infeasible(doc, design)
     assert cert.verdict is Verdict.INCONCLUSIVE, cert.scope
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: lmifb's design-file check reads r = 2^53+1 as 2^53 and refuses "
-                   "the non-empty sliver as an 'empty region' (exit 2, a false statement)")
 def test_lmifb_verify_does_not_call_the_sliver_region_empty(tmp_path):
     res = run_cli([write_design(tmp_path, _one_vertex_design({"alpha": T53, "radius": T53 + 1})),
                    "--out", tmp_path / "out", "--no-pdf", "--no-html", "--no-simulate"])
@@ -268,8 +267,6 @@ def test_premise_the_marginal_design_is_feasible_at_the_decimal_alpha():
     assert not _region_lmis_hold(At, Bt, X, M, alpha=Fraction(0))     # stability itself: infeasible
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: alpha -1e-400 reads -0.0 and float(alpha) >= 0 admits a stability "
-                   "certificate the design does not impose; feasible design proved infeasible")
 def test_a_stability_certificate_is_not_admitted_for_a_negative_decimal_alpha(genuine, tmp_path):
     doc_text, design_text = _marginal_doc(genuine[0])
     (tmp_path / "d.json").write_text(design_text)
@@ -339,25 +336,21 @@ def test_premise_alpha_3_with_the_disk_is_feasible():
 def test_premise_the_forged_bracket_is_not_bound(genuine, tmp_path):
     res = _verify_cli(_bracket_forged(genuine[0]), tmp_path, genuine[1])
     assert res.code == 1                              # the design itself is still proved infeasible
-    assert "infeasible at 3" in res.out               # the line under test exists
+    assert "diagnosis.bracket:alpha fail" in res.out  # the forged values are refused, and said so
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: the advice line prints '(infeasible at 3)' for an end "
-                   "diagnosis.bracket:alpha refused; alpha = 3 is feasible")
 def test_the_advice_does_not_call_an_unbound_end_infeasible(genuine, tmp_path):
     from proofs_check.infeasible_result import verify_infeasible as vi
     doc = _bracket_forged(genuine[0])
     assert "diagnosis.bracket:alpha" in {c.id for c in vi(doc, genuine[1]).checks if c.status.value == "fail"}
     res = _verify_cli(doc, tmp_path, genuine[1])
-    lines = [ln for ln in res.out.splitlines() if "infeasible at 3" in ln]
-    assert all("not proved" in ln or "not bound" in ln for ln in lines), lines
+    assert not any("infeasible at 3" in ln for ln in res.out.splitlines()), res.out
+    assert "no advice on alpha" in res.out
 
 
 # ==================================================================================================
 # HOLE 4: an integer region parameter too large for binary64 is an internal error, not a format error
 
-@pytest.mark.xfail(strict=True, reason="HOLE: radius 10**400 in an infeasible document: OverflowError in "
-                   "_same_region, 'internal error ... bug', exit 3 instead of a format error (exit 2)")
 @pytest.mark.parametrize("where", ["design", "certificate", "probe"])
 def test_a_huge_integer_region_parameter_is_a_format_error(genuine, tmp_path, where):
     doc = copy.deepcopy(genuine[0])

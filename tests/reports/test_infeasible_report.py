@@ -36,6 +36,8 @@ def _doc(verdict: str = "not-certified") -> dict:
     checks = [{"id": "infeasibility.proof", "family": "infeasibility", "title": "t", "status":
                "pass" if verdict == "not-certified" else "fail", "evidence": {}},
               {"id": "diagnosis.alone:alpha@vertex:2", "family": "diagnosis", "title": "t", "status": "pass",
+               "evidence": {}},
+              {"id": "diagnosis.bracket:alpha", "family": "diagnosis", "title": "t", "status": "pass",
                "evidence": {}}]
     return {"schema": "lmifb/infeasible/v1", "kind": "infeasible", "name": "<b>pendulum</b>",
             "status": "proved" if verdict == "not-certified" else "not-proved",
@@ -57,7 +59,17 @@ def test_the_advice_is_plain_language() -> None:
     lines = advice(_doc())
     assert ("alpha = 10 [LMI (14)] alone at vertex 2 is infeasible (INFEASIBLE — proved by dual certificate)"
             in lines)
-    assert "largest feasible alpha in [4.49, 4.5]; relax alpha to ≤ 4.49 (infeasible at 4.5)" in lines
+    # the infeasible end is a probe whose certificate is not among the checks: per solver only
+    assert ("largest feasible alpha in [4.49, 4.5]; relax alpha to ≤ 4.49 (infeasible at 4.5, per solver, "
+            "not proved)") in lines
+
+
+def test_the_advice_names_no_value_the_checker_did_not_bind() -> None:
+    doc = _doc()
+    doc["certificate"]["checks"] = [c for c in doc["certificate"]["checks"] if c["id"] != "diagnosis.bracket:alpha"]
+    lines = advice(doc)
+    assert not any("relax alpha" in ln for ln in lines)
+    assert "no advice on alpha: the bisection's values are not bound to its probes (diagnosis.bracket:alpha missing)" in lines
     assert "each constraint alone is feasible at all vertices: it is their combination that is infeasible" in lines
 
 

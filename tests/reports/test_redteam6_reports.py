@@ -4,7 +4,10 @@ simulation traces (``simulations.npz``, bound to results.json by sha256) show th
 Equation numbers refer to the paper in ``../shared/paper/``. The folder is made by ``lmifb-verify`` on
 the shipped pendulum with ``limits.u_max = [0.5]`` (no set: u_max is checked by the simulations only);
 its own verdict is not certified (the simulations peak at 0.73 N m). The expectation is computed from
-the npz with numpy alone. Holes are ``xfail(strict=True)`` with a ``HOLE:`` reason.
+the npz with numpy alone. The two holes found (``lmifb verify`` / ``lmifb report`` re-verified without
+the bound traces, so an edited ``metrics.peak_u`` hid them; the report called a refuted gamma a
+bound) were strict xfails and are closed (``lmifb/cli/_run._with_bound_traces``,
+``reports/_summary.gamma_words``).
 """
 
 from __future__ import annotations
@@ -88,8 +91,6 @@ def test_a_traces_file_that_is_not_the_recorded_one_is_refused_by_the_report(fol
     assert not (out / "report.html").exists()
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: lmifb verify / report decide limits.u*.simulations on the stored "
-                   "peak_u only; the sha-bound simulations.npz shows |u| = 0.73 > u_max = 0.5 and exit 0 CERTIFIED")
 def test_a_lowered_peak_metric_does_not_hide_the_bound_traces(folder, tmp_path):
     out = _copy(folder, tmp_path)
     _lowered_metrics(out)
@@ -197,8 +198,6 @@ def test_premise_the_forged_gamma_is_below_the_true_norm_and_refused(low_gamma):
     assert "claimed (NOT proved) H-inf cost gamma = 0.05" in res.out
 
 
-@pytest.mark.xfail(strict=True, reason="HOLE: report.html/pdf print 'H∞ bound γ = 0.05 (designed bound)' "
-                   "for a refuted gamma (true norm >= 0.079); the CLI says claimed (NOT proved)")
 def test_the_report_does_not_call_a_refuted_gamma_a_bound(low_gamma):
     import re
 
