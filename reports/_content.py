@@ -208,8 +208,10 @@ def scope(result: dict[str, Any]) -> dict[str, Any]:
     else:
         rule = (f"The LMIs were checked at the {n_vertices} {'vertex' if n_vertices == 1 else 'vertices'} of the polytope that the checker "
                 f"derived for the scope (every plant of the scope lies in its convex hull). They are "
-                f"affine in the plant matrices and share one common matrix X, so they hold on the "
-                f"whole hull, not only at the vertices.")
+                f"affine in the plant matrices and share one common matrix X, so where they hold at "
+                f"every vertex they hold on the whole hull, not only at the vertices"
+                + ("." if certificate.get("verdict") == "certified" else
+                   " (here they were not all proved: see the checks below)."))
     sampled = ("Grid checks (a sample of the simplex, and a grid of the physical parameter box) "
                "are sampled evidence: they test finitely many points and prove nothing between them.")
     rule = " ".join([rule, *_affinity_notes(result)])
