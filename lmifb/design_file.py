@@ -203,7 +203,8 @@ def _build_spec(doc: dict[str, Any]) -> DesignSpec:
     region = Region(**{k: (None if v is None or k in too_large else float(v)) for k, v in raw_region.items()})
     problems = region.problems() + [(f"$.region.{k}", "is too large for binary64") for k in too_large]
     lo, hi = raw_region.get("alpha"), raw_region.get("radius")
-    if (type(lo) is int and type(hi) is int and lo < hi and float(lo) >= float(hi)):
+    if (type(lo) is int and type(hi) is int and "alpha" not in too_large and "radius" not in too_large
+            and lo < hi and float(lo) >= float(hi)):
         # 9007199254740992 < 9007199254740993, one double: the region is not empty, but the design
         # works in binary64 and cannot tell its two bounds apart (an honest refusal, not "empty")
         problems = [p for p in problems if not p[1].startswith("empty region")]

@@ -6,8 +6,9 @@ Equation numbers refer to the paper cited in README.md. Registered through the `
     pytest --lmifb designs/ --junitxml=lmifb.xml
 
 collects every ``*.json`` file under ``designs/`` whose JSON value has ``"schema": "lmifb/design/v1"`` as
-one test item (in every subfolder, also those pytest's ``norecursedirs`` names, such as ``build``). The item runs what ``lmifb-verify`` runs (design or audit, the design file's simulations,
-``proofs_check``; no files are written) and
+one test item (in every subfolder, also those pytest's ``norecursedirs`` names, such as ``build``). The
+item runs what ``lmifb-verify`` runs (design or audit, the design file's simulations, ``proofs_check``;
+no files are written) and
 
 * passes when the verdict is ``certified``;
 * fails when it is ``not-certified`` (the failing checks are listed with their margins and

@@ -436,3 +436,20 @@ def test_design_spec_refuses_a_scope_that_is_not_the_plant_s() -> None:
         DesignSpec(name="x", plant=plant, feedback=Feedback.POSITION, scope=Scope.POLYTOPE)
     with pytest.raises(DesignFileError, match=r"\$\.max_vertices: must be in 1\.\.4096, got 0"):
         DesignSpec(name="x", plant=plant, feedback=Feedback.POSITION, max_vertices=0)
+
+
+@pytest.mark.parametrize(("region", "path", "words"), [
+    ({"alpha": 10 ** 400, "radius": 10 ** 401}, "$.region.alpha", "too large for binary64"),
+    ({"alpha": 2 ** 53, "radius": 2 ** 53 + 1}, "$.region", "one binary64 number"),
+])
+def test_region_numbers_binary64_cannot_resolve_are_refused_with_a_true_message(region, path, words):
+    """10**400 is no double (a refusal, not an OverflowError); 2^53 < 2^53 + 1 is a region that is not
+    empty but that the design's binary64 arithmetic cannot tell from an empty one (sixth red team)."""
+    doc = json.loads((EXAMPLES / "pendulum_position.json").read_text(encoding="utf-8"))
+    doc.pop("simulations", None)
+    doc["region"] = region
+    with pytest.raises(DesignFileError) as info:
+        load_design(doc)
+    problems = info.value.problems
+    assert any(p == path and words in msg for p, msg in problems), problems
+    assert not any("empty region" in msg for _, msg in problems)
