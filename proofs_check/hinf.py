@@ -143,28 +143,28 @@ def level_test(A, B, C, D, gamma: float) -> tuple[float, float]:
         return _lower_bound(ev, w)[1], w
 
 
-def _undecided_checks(i, exact, gamma, prefix):
+def _undecided_checks(i, exact, gamma, prefix, subject=""):
     ev = {"norm_lower": exact.value, "gamma": gamma, "method": exact.method,
           "stability": exact.stability, "note": "closed-loop stability cannot be decided in floating "
           "point (an eigenvalue within its error bound of the imaginary axis)"}
-    return (Check.from_margin(f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: closed-loop stability "
+    return (Check.from_margin(f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}{subject}: closed-loop stability "
                               "undecided, H-infinity norm not certified (Theorem 1)", math.nan,
                               math.inf, ev),
-            Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: stability "
+            Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}{subject}: stability "
                               "undecided, no self-consistency check", math.nan, math.inf, ev))
 
 
-def _vertex_checks(i, system, gamma, rtol, prefix):
+def _vertex_checks(i, system, gamma, rtol, prefix, subject=""):
     exact = hinf_norm(*system, rtol=rtol)
     if exact.stability == "undecided":
-        return _undecided_checks(i, exact, gamma, prefix)
+        return _undecided_checks(i, exact, gamma, prefix, subject)
     if exact.stability == "unstable":
         ev = {"norm": "inf", "gamma": gamma, "method": exact.method, "stable": False,
               "stability": "unstable"}
-        return (Check.from_margin(f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: closed loop proved "
+        return (Check.from_margin(f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}{subject}: closed loop proved "
                                   "unstable, H-infinity norm infinite (Theorem 1)", -math.inf,
                                   rtol, ev),
-                Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: both "
+                Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}{subject}: both "
                                   "methods report an unstable closed loop", math.inf, 1e-9, ev))
     # value <= ||T|| <= (1 + rtol) value, evaluation error included: the margin's own rounding is all
     # that is left for the tolerance.
@@ -173,26 +173,27 @@ def _vertex_checks(i, system, gamma, rtol, prefix):
           "frequency": exact.frequency, "gamma": gamma, "method": exact.method,
           "iterations": exact.iterations, "rtol": exact.rtol, "stability": exact.stability}
     hinf = Check.from_margin(
-        f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}: ||T_wz||_inf < gamma (Theorem 1, LMI (12))",
+        f"{prefix}.v{i + 1}", "hinf", f"vertex {i + 1}{subject}: ||T_wz||_inf < gamma "
+        + ("(Theorem 1, LMI (12))" if not subject else "(the claim of Theorem 1)"),
         (gamma - exact.value) / gamma, tol, ev)
-    return hinf, _grid_check(i, system, exact, prefix)
+    return hinf, _grid_check(i, system, exact, prefix, subject)
 
 
-def _grid_check(i, system, exact, prefix):
+def _grid_check(i, system, exact, prefix, subject=""):
     """``hinf-grid``: the grid's best point and one more level test at ``(1 + 100 rtol) value``, both
     as certified lower bounds (:func:`_lower_bound`), must not exceed that certified upper bound."""
     with np.errstate(all="ignore"):
         # the same exact power-of-two normalization as the bracket (frequency 2^f, magnitude 2^k)
         f, k, normal = _normalized(*_as_system(*system))
         try:
-            return _grid_check_of(i, normal, exact, prefix, f, k)
+            return _grid_check_of(i, normal, exact, prefix, f, k, subject)
         except (OverflowError, ValueError, ZeroDivisionError) as exc:
-            return Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: grid "
+            return Check.from_margin(f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}{subject}: grid "
                                      "lower bound <= Hamiltonian upper bound (self-consistency)",
                                      math.nan, 4 * EPS, {"reason": f"{type(exc).__name__}: {exc}"})
 
 
-def _grid_check_of(i, system, exact, prefix, f: int = 0, k: int = 0):
+def _grid_check_of(i, system, exact, prefix, f: int = 0, k: int = 0, subject: str = ""):
     """On the normalized ``system`` (``exact`` is of the given one: its value is scaled by 2^-k)."""
     grid = hinf_norm_grid(*system)
     As, Bs, Cs, D, modal = _prepare(*system)
@@ -216,12 +217,12 @@ def _grid_check_of(i, system, exact, prefix, f: int = 0, k: int = 0):
            "certified_upper": up(upper, k), "level_test_max": up(found, k),
            "level_test_frequency": up(found_w, f), "points": grid.iterations}
     return Check.from_margin(
-        f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}: grid lower bound <= Hamiltonian "
+        f"{prefix}-grid.v{i + 1}", "hinf-grid", f"vertex {i + 1}{subject}: grid lower bound <= Hamiltonian "
         "upper bound (self-consistency)", margin, 4 * EPS, gev)
 
 
 def check_hinf(closed_loops, gamma: float | None, label_prefix: str = "hinf",
-               rtol: float = 1e-9) -> list[Check]:
+               rtol: float = 1e-9, subject: str = "") -> list[Check]:
     """H-infinity checks of the design closed loops, one pair per vertex.
 
     Parameters
@@ -234,6 +235,8 @@ def check_hinf(closed_loops, gamma: float | None, label_prefix: str = "hinf",
         Ids are ``{label_prefix}.v{i}`` and ``{label_prefix}-grid.v{i}`` (1-based ``i``).
     rtol : float
         Requested accuracy of :func:`hinf_norm`.
+    subject : str
+        Words after "vertex i" in the titles naming which loop it is (empty: the design loop).
 
     Returns
     -------
@@ -252,5 +255,5 @@ def check_hinf(closed_loops, gamma: float | None, label_prefix: str = "hinf",
     checks: list[Check] = []
     for i, system in enumerate(closed_loops):
         checks.extend(_vertex_checks(i, tuple(np.asarray(X, float) for X in system), gamma, rtol,
-                                     label_prefix))
+                                     label_prefix, subject))
     return checks

@@ -92,7 +92,8 @@ def _hinf_realized(data: ResultData) -> list[Check]:
             if A.shape[0] != size:     # omega states: see the docstring
                 return []
             loops.append((A, H, C, G))
-    return check_hinf(loops, gamma, label_prefix="hinf.realized")
+    return check_hinf(loops, gamma, label_prefix="hinf.realized",
+                      subject=", implemented loop (the plant and the stored Ac, Bc, Cc, Dc)")
 
 
 def _families(data: ResultData, grid_points: int, exact: bool) -> list[tuple[str, Callable]]:
