@@ -6,6 +6,7 @@ Robust Control Designs for Mechanical Systems Using Only Positions or Velocities
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -162,8 +163,6 @@ def _rescaled(h: HinfNorm, f: int, k: int) -> HinfNorm:
     """The result of the normalized system for the given one: the value times ``2^k`` (exact in the
     normal range; out of it the value is rounded down and nothing more is certified), the frequency
     times ``2^f``."""
-    import dataclasses
-
     value, rtol = h.value, h.rtol
     if math.isfinite(value) and value > 0.0 and k:
         scaled = math.ldexp(value, k) if k < 2100 else math.inf

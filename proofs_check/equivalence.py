@@ -132,6 +132,17 @@ def expected_controller(data: ResultData) -> dict[str, np.ndarray]:
     return {"Ac": -K3, "Bc": Bc, "Cc": Cc, "Dc": Dc}
 
 
+def realized_controller(data: ResultData) -> dict[str, np.ndarray] | None:
+    """The stored ``Ac, Bc, Cc, Dc`` when they fit the realization K's change of variables gives
+    (shapes), else None (``equivalence.realization`` fails then and says why); the controller the
+    realized-loop checks (``poles.realized``, ``hinf.realized``) wire to the plant."""
+    try:
+        c = stored_controller(data, {k: v.shape for k, v in expected_controller(data).items()})
+    except np.linalg.LinAlgError:
+        return None
+    return None if isinstance(c, str) else c
+
+
 def stored_controller(data: ResultData, shapes: dict[str, tuple]) -> dict[str, np.ndarray] | str:
     """Stored controller matrices reshaped, or a reason string if they do not fit."""
     out = {}

@@ -189,13 +189,10 @@ def check_poles_realized(data: ResultData) -> list[Check]:
     ``K`` (the equivalence checks compare them within rounding-derived thresholds, and a loop of a
     huge gain can move a pole across the boundary inside such a threshold). Not run when the stored
     controller does not fit (``equivalence.realization`` fails then)."""
-    from .equivalence import expected_controller, stored_controller
+    from .equivalence import realized_controller
 
-    try:
-        c = stored_controller(data, {k: v.shape for k, v in expected_controller(data).items()})
-    except np.linalg.LinAlgError:
-        return []
-    if isinstance(c, str):
+    c = realized_controller(data)
+    if c is None:
         return []
     size = data.n + c["Ac"].shape[0]      # without the omega states (omega' = w: rows of zeros)
     with np.errstate(invalid="ignore", over="ignore"):     # a non-finite controller: infinite discs

@@ -70,20 +70,15 @@ def _hinf_realized(data: ResultData) -> list[Check]:
     team). Not run when the realization carries the omega = integral-of-w states (position feedback
     with E != 0): their exact integrators cancel from w -> z only in exact arithmetic, and that loop's
     norm is covered by the equivalence family alone (docs/proofs.md)."""
-    from .equivalence import expected_controller, realized_loop, stored_controller
+    from .equivalence import realized_controller, realized_loop
     from .hinf import check_hinf
 
     gamma = data.gamma
     if gamma is None and data.mu is not None:
         gamma = math.sqrt(data.mu)
-    if gamma is None:
-        return []
-    try:
-        c = stored_controller(data, {k: v.shape for k, v in expected_controller(data).items()})
-    except np.linalg.LinAlgError:
-        return []
-    if isinstance(c, str):
-        return []                      # equivalence.realization fails and says why
+    c = realized_controller(data) if gamma is not None else None
+    if c is None:
+        return []                      # no claim, or equivalence.realization fails and says why
     size = data.n + c["Ac"].shape[0]
     loops = []
     with np.errstate(invalid="ignore", over="ignore"):
